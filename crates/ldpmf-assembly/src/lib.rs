@@ -1,1 +1,8 @@
-//! ldpmf-assembly
+//! # ldpmf-assembly
+//!
+//! The discrete model built from a meso-structure and the constitutive laws: rigid-body
+//! kinematics of the facets (strains from the 6 DOFs of the two nodes), the facet's force and
+//! moment on both nodes, the volumetric strain of each tetrahedron.
+
+pub mod kinematics;
+pub mod tetrahedron;

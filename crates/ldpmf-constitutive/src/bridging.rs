@@ -1,0 +1,1 @@
+//! Facet traction: matrix plus bridging fibers (owner: fiber helper).

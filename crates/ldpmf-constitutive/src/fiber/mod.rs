@@ -1,0 +1,1 @@
+//! Fiber-matrix law (owner: fiber helper).

@@ -1,0 +1,1 @@
+//! LDPM facet law of the matrix (owner: matrix helper).
