@@ -1,0 +1,4 @@
+//! One module per `ldpmf` subcommand.
+
+pub mod generate;
+pub mod pullout;

@@ -1,0 +1,5 @@
+//! Verification replays against reference data (shared by `cargo xtask verify` and tests).
+
+pub mod pullout;
+pub mod single_tet;
+pub mod tessellation;

@@ -1,0 +1,1 @@
+//! Verification: pullout (owner: its helper).

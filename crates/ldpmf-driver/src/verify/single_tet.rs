@@ -1,0 +1,1 @@
+//! Verification: single_tet (owner: its helper).

@@ -1,0 +1,1 @@
+//! Verification: tessellation (owner: its helper).
