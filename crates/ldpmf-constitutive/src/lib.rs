@@ -16,4 +16,5 @@
 
 pub mod bridging;
 pub mod fiber;
+pub mod frame;
 pub mod matrix;

@@ -5,6 +5,7 @@
 //! that `cargo xtask verify …` and `cargo test` share live in [`verify`].
 
 pub mod commands;
+pub mod scenario;
 pub mod verify;
 
 /// Error type of the command-line layer: a message that says what is wrong and how to fix it.

@@ -1,0 +1,1 @@
+//! Scenario files (RON): specimen, mix, fibers, seed, test (owner: generation helper).
