@@ -1,6 +1,11 @@
-//! `cargo xtask` verify_tessellation (placeholder during development).
+//! `cargo xtask verify tessellation`: our 12-facet tessellation against the Workbench facet
+//! files of the two single-tet geometries, node mass matrices against the benchmark 24x24
+//! matrices, and cell volumes of the specimen meshes (formulation.md §1.5-1.6). Writes
+//! `target/verify/tessellation.csv`; fails when a value is over its tolerance.
 
 use std::path::PathBuf;
+
+use ldpmf_driver::verify::tessellation;
 
 /// Arguments.
 #[derive(Debug, clap::Args)]
@@ -10,7 +15,22 @@ pub struct Args {
     pub data: PathBuf,
 }
 
-/// Runs it.
-pub fn run(_args: Args) -> crate::XResult {
-    Err("verify_tessellation: not implemented yet".into())
+/// Runs the verification, prints the tables and writes the CSV.
+pub fn run(args: Args) -> crate::XResult {
+    let report = tessellation::run(&args.data)?;
+    print!("{}", report.table());
+    let csv = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("target")
+        .join("verify")
+        .join("tessellation.csv");
+    report.write_csv(&csv)?;
+    println!("wrote {}", csv.display());
+    let failures = report.failures();
+    if failures.is_empty() {
+        println!("tessellation: all checks pass");
+        Ok(())
+    } else {
+        Err(format!("tessellation: {}", failures.join("; ")).into())
+    }
 }

@@ -5,6 +5,7 @@
 //! that `cargo xtask verify …` and `cargo test` share live in [`verify`].
 
 pub mod commands;
+pub mod plot;
 pub mod scenario;
 pub mod verify;
 

@@ -1,0 +1,614 @@
+//! A fiber crossing a facet: two-way pullout with spalling, snubbing and rupture
+//! (paper Eqs. 19–21 and §2.3; formulation.md §4.4).
+//!
+//! Given the facet's crack-opening vector w (mm, facet frame), the fiber direction n_f
+//! (unit, n_f · n > 0) and the embedded lengths L_s, L_l on either side, the update solves
+//!
+//! * spalling (Eq. 19): s_f = P_fN sin(theta/2) / (k_sp sigma_t d_f cos^2(theta/2)),
+//!   theta = arccos(n_f · n), P_fN = P_f n'_f · n (normal component of the bridging force);
+//! * bridging segment w' = w + 2 s_f n_f, n'_f = w'/|w'|, phi'_f = arccos(n_f · n'_f);
+//! * snubbing (Eq. 20): P_f = exp(k_sn phi'_f) P;
+//! * two-way equilibrium and compatibility: P_s(v_s) = P_l(v_l) = P,
+//!   |w'| = 2 s_f + v_s + v_l;
+//! * rupture (Eq. 21): P_f / A_f >= sigma_uf exp(-k_rup phi'_f) breaks the fiber for good.
+//!
+//! The bridging force on the facet is P_f n'_f (N).
+//!
+//! # Solution procedure (documented decisions)
+//!
+//! *Path following of the two sides.* Each side follows [`SideLaw`]: a hardening branch
+//! (secant to the origin below its largest slip, then the debonding curve) and a softening
+//! branch (pullout beyond full debonding). Two sides in series under the total slip
+//! V = |w'| - 2 s_f: while V can be carried with both sides on their hardening branches
+//! (V <= V_cap, the total slip when the force reaches the smaller of the two hardening caps)
+//! the force P is the unique root of v_s(P) + v_l(P) = V. Beyond, the side with the smaller
+//! cap (on a tie, the `short` one) localizes: it slips along its pullout branch while the
+//! other unloads along its secant, and P is the unique root of
+//! v_soft(P) + v_other(P) = V. Both inner equations are monotone in P and are solved by a
+//! safeguarded Newton iteration. The load drop at full debonding (G_d > 0) appears here:
+//! the localizing side goes from P_0 + P_c to P_0.
+//!
+//! *Spalling.* The spalled length does not heal: s_f = max(s_f,old, Eq. 19) (a decision:
+//! spalled matrix does not come back on unloading). For a given trial s_f the inner problem
+//! gives P and hence the spalling demand; the scalar equation s_f = kappa P_fN(s_f) is
+//! solved by a bracketed Illinois (regula falsi) iteration, first restricted to the
+//! hardening regime (s_f >= s*, where V(s*) = V_cap in closed form), then, if that has no
+//! root, in the localized regime (s_f <= s*). It converges or returns
+//! [`FiberError::NoConvergence`]; there is no silent fallback.
+//!
+//! *Activation.* P_f = 0 when the facet normal strain is negative or w = 0; the history is
+//! kept. A fresh fiber is rigidly bonded up to the debond initiation force P_c, so the
+//! force jumps from 0 to P_c at the first w > 0 when G_d > 0 (documented jump).
+//!
+//! *Symmetry.* The two sides are treated alike; swapping L_s and L_l (with their states)
+//! gives the same force bit for bit.
+
+use super::error::FiberError;
+use super::params::FiberLaw;
+use super::single_side::{SideLaw, SideState};
+use crate::frame::FacetVector;
+
+/// Geometry of one fiber–facet crossing (§4.2): fiber direction and embedded lengths.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CrossingGeometry {
+    direction: FacetVector,
+    l_short_mm: f64,
+    l_long_mm: f64,
+}
+
+impl CrossingGeometry {
+    /// Direction n_f in the facet frame (unit within 1e-9, n component > 0) and the
+    /// embedded lengths (mm, > 0) on either side. The order of the two lengths does not
+    /// matter to the law (the names follow §4.2, which stores L_s <= L_l).
+    pub fn new(
+        direction: FacetVector,
+        l_short_mm: f64,
+        l_long_mm: f64,
+    ) -> Result<Self, FiberError> {
+        let norm = direction.norm();
+        if !(direction.is_finite() && (norm - 1.0).abs() <= 1e-9) {
+            return Err(FiberError::InvalidGeometry {
+                field: "direction norm",
+                value: norm,
+                fix: "the fiber direction must be a unit vector in the facet frame",
+            });
+        }
+        if direction.n.is_nan() || direction.n <= 0.0 {
+            return Err(FiberError::InvalidGeometry {
+                field: "direction.n",
+                value: direction.n,
+                fix: "orient the fiber direction so that n_f . n > 0 (a fiber in the facet plane does not cross it)",
+            });
+        }
+        for (field, v) in [("l_short_mm", l_short_mm), ("l_long_mm", l_long_mm)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(FiberError::InvalidGeometry {
+                    field,
+                    value: v,
+                    fix: "embedded lengths must be positive and finite (mm)",
+                });
+            }
+        }
+        Ok(Self {
+            direction,
+            l_short_mm,
+            l_long_mm,
+        })
+    }
+
+    /// Unit fiber direction n_f in the facet frame.
+    pub fn direction(&self) -> FacetVector {
+        self.direction
+    }
+
+    /// Embedded length L_s on the first ("short") side (mm).
+    pub fn l_short_mm(&self) -> f64 {
+        self.l_short_mm
+    }
+
+    /// Embedded length L_l on the second ("long") side (mm).
+    pub fn l_long_mm(&self) -> f64 {
+        self.l_long_mm
+    }
+
+    /// Inclination theta = arccos(n_f · n) (rad).
+    pub fn inclination_rad(&self) -> f64 {
+        self.direction.n.clamp(-1.0, 1.0).acos()
+    }
+}
+
+/// Whether a crossing fiber still works.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum CrossingStatus {
+    /// Bridging (possibly partly debonded or pulling out).
+    #[default]
+    Intact,
+    /// Broken by Eq. 21: carries nothing for good.
+    Ruptured,
+    /// One side fully pulled out (v >= v_d + L_e): carries nothing for good.
+    PulledOut,
+}
+
+/// History of one crossing (per crossing, committed between steps).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct CrossingState {
+    /// History of the side with embedded length `l_short_mm`.
+    pub short: SideState,
+    /// History of the side with embedded length `l_long_mm`.
+    pub long: SideState,
+    /// Spalled length s_f reached so far (mm), Eq. 19; it never decreases.
+    pub spalling_mm: f64,
+    /// Intact, ruptured or pulled out.
+    pub status: CrossingStatus,
+}
+
+/// Which branch the crossing is on after an update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrossingRegime {
+    /// Not active: negative facet normal strain or zero opening (P_f = 0).
+    Inactive,
+    /// Both sides on hardening branches (debonding or secant unloading/reloading).
+    Embedded,
+    /// Fresh fiber carrying force without slip (rigid bond, P <= P_c).
+    RigidBond,
+    /// The short side pulls out, the long side is on its secant.
+    ShortSidePullout,
+    /// The long side pulls out, the short side is on its secant.
+    LongSidePullout,
+    /// Broken (Eq. 21).
+    Ruptured,
+    /// Fully pulled out.
+    PulledOut,
+}
+
+/// Result of [`update_crossing`]: the bridging force and the trial state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrossingUpdate {
+    /// Bridging force P_f n'_f on the facet, facet frame (N).
+    pub force: FacetVector,
+    /// New (trial) history; commit it when the step is accepted.
+    pub state: CrossingState,
+    /// Slip v_s of the short side (mm).
+    pub slip_short_mm: f64,
+    /// Slip v_l of the long side (mm).
+    pub slip_long_mm: f64,
+    /// Spalled length s_f (mm).
+    pub spalling_mm: f64,
+    /// Embedded-side force P = P_s = P_l (N).
+    pub embedded_force_n: f64,
+    /// Bridging force magnitude P_f = exp(k_sn phi') P (N).
+    pub bridging_force_n: f64,
+    /// Deflection angle phi'_f between n_f and the bridging segment (rad).
+    pub deflection_angle_rad: f64,
+    /// Branch.
+    pub regime: CrossingRegime,
+}
+
+/// Which inner problem: both sides hardening, or side 0 / side 1 localizing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Case {
+    Hardening,
+    Localized(usize),
+}
+
+/// A trial point of the spalling iteration.
+#[derive(Debug, Clone, Copy)]
+struct Trial {
+    s: f64,
+    p: f64,
+    v: [f64; 2],
+    pf: f64,
+    phi: f64,
+    dir: FacetVector,
+    total_slip: f64,
+    h: f64,
+}
+
+const MAX_ITER: u32 = 200;
+
+/// Everything fixed during one update.
+struct Ctx {
+    sides: [SideLaw; 2],
+    hist: [SideState; 2],
+    w: FacetVector,
+    nf: FacetVector,
+    kappa: f64,
+    k_sn: f64,
+    cap: f64,
+}
+
+impl Ctx {
+    /// Total embedded slip V(s) = |w + 2 s n_f| - 2 s and the bridging segment w'.
+    #[inline]
+    fn total_slip(&self, s: f64) -> (f64, FacetVector, f64) {
+        let wp = self.w + self.nf * (2.0 * s);
+        let len = wp.norm();
+        (len - 2.0 * s, wp, len)
+    }
+
+    /// P and the slips for total slip `v_tot` in `case`.
+    #[inline]
+    fn inner(&self, case: Case, v_tot: f64) -> Result<(f64, [f64; 2]), (u32, f64)> {
+        let [a, b] = &self.sides;
+        let [ha, hb] = &self.hist;
+        match case {
+            Case::Hardening => {
+                if v_tot <= 0.0 {
+                    return Ok((0.0, [0.0, 0.0]));
+                }
+                let g = |p: f64| {
+                    let (va, da) = a.hardening_slip(ha, p);
+                    let (vb, db) = b.hardening_slip(hb, p);
+                    (va + vb - v_tot, da + db)
+                };
+                let p = if g(self.cap).0 <= 0.0 {
+                    self.cap
+                } else {
+                    solve_increasing(g, 0.0, self.cap, v_tot)?
+                };
+                Ok((p, [a.hardening_slip(ha, p).0, b.hardening_slip(hb, p).0]))
+            }
+            Case::Localized(k) => {
+                let o = 1 - k;
+                let (sk, so) = (&self.sides[k], &self.sides[o]);
+                let ho = &self.hist[o];
+                let mut v = [0.0; 2];
+                if v_tot >= sk.pullout_end_mm() {
+                    v[k] = v_tot;
+                    return Ok((0.0, v));
+                }
+                let cap = sk.softening_cap(&self.hist[k]);
+                // g(P) = V - v_soft(P) - v_other(P), increasing in P.
+                let g = |p: f64| {
+                    let (vk, dk) = sk.softening_slip(p);
+                    let (vo, dd) = so.hardening_slip(ho, p);
+                    (v_tot - vk - vo, -dk - dd)
+                };
+                let p = if g(cap).0 <= 0.0 {
+                    cap
+                } else {
+                    solve_increasing(g, 0.0, cap, v_tot)?
+                };
+                v[k] = sk.softening_slip(p).0;
+                v[o] = so.hardening_slip(ho, p).0;
+                Ok((p, v))
+            }
+        }
+    }
+
+    /// Evaluates the spalling residual h(s) = kappa P_fN(s) - s.
+    #[inline]
+    fn trial(&self, case: Case, s: f64) -> Result<Trial, FiberError> {
+        let (v_tot, wp, len) = self.total_slip(s);
+        let (p, v) = self.inner(case, v_tot).map_err(|(iterations, residual)| {
+            FiberError::NoConvergence {
+                what: "inner equilibrium P_s(v_s) = P_l(v_l)",
+                iterations,
+                residual,
+                n: self.w.n,
+                m: self.w.m,
+                l: self.w.l,
+            }
+        })?;
+        let (dir, phi) = if len > 0.0 {
+            let d = wp * (1.0 / len);
+            (d, self.nf.dot(d).clamp(-1.0, 1.0).acos())
+        } else {
+            (self.nf, 0.0)
+        };
+        let pf = (self.k_sn * phi).exp() * p;
+        let pfn = (pf * dir.n).max(0.0);
+        Ok(Trial {
+            s,
+            p,
+            v,
+            pf,
+            phi,
+            dir,
+            total_slip: v_tot,
+            h: self.kappa * pfn - s,
+        })
+    }
+
+    /// Root of h on [a, b] with h(a) > 0 > h(b): Illinois iteration. Returns the trial at
+    /// the root, or the last bracket end when the bracket collapsed on a jump of h.
+    fn spalling_root(
+        &self,
+        case: Case,
+        mut ta: Trial,
+        mut tb: Trial,
+    ) -> Result<(Trial, bool), FiberError> {
+        let scale = self.w.norm() + tb.s;
+        let htol = 1e-13 * scale;
+        let stol = 1e-15 * scale;
+        let mut side = 0i8;
+        let (mut fa, mut fb) = (ta.h, tb.h);
+        for _ in 0..MAX_ITER {
+            let mut s = (ta.s * fb - tb.s * fa) / (fb - fa);
+            if !(s > ta.s && s < tb.s) {
+                s = 0.5 * (ta.s + tb.s);
+            }
+            let t = self.trial(case, s)?;
+            if t.h.abs() <= htol {
+                return Ok((t, true));
+            }
+            if t.h > 0.0 {
+                ta = t;
+                fa = t.h;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            } else {
+                tb = t;
+                fb = t.h;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            }
+            if tb.s - ta.s <= stol {
+                let best = if ta.h.abs() <= tb.h.abs() { ta } else { tb };
+                return Ok((best, best.h.abs() <= 1e-9 * scale));
+            }
+        }
+        Err(FiberError::NoConvergence {
+            what: "spalling length s_f",
+            iterations: MAX_ITER,
+            residual: ta.h.min(-tb.h),
+            n: self.w.n,
+            m: self.w.m,
+            l: self.w.l,
+        })
+    }
+}
+
+/// Safeguarded Newton for an increasing g on [lo, hi] with g(lo) <= 0 <= g(hi).
+/// `scale` (mm) sets the residual tolerance.
+#[inline]
+fn solve_increasing<G: Fn(f64) -> (f64, f64)>(
+    g: G,
+    mut lo: f64,
+    mut hi: f64,
+    scale: f64,
+) -> Result<f64, (u32, f64)> {
+    let ftol = 1e-14 * scale;
+    let mut x = 0.5 * (lo + hi);
+    let mut last = f64::INFINITY;
+    for _ in 0..MAX_ITER {
+        let (f, df) = g(x);
+        last = f;
+        if f.abs() <= ftol {
+            return Ok(x);
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        if hi - lo <= 4.0 * f64::EPSILON * hi.abs() {
+            return Ok(0.5 * (lo + hi));
+        }
+        let xn = if df > 0.0 { x - f / df } else { f64::NAN };
+        x = if xn > lo && xn < hi {
+            xn
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    Err((MAX_ITER, last))
+}
+
+fn zero_update(state: &CrossingState, regime: CrossingRegime) -> CrossingUpdate {
+    CrossingUpdate {
+        force: FacetVector::ZERO,
+        state: *state,
+        slip_short_mm: 0.0,
+        slip_long_mm: 0.0,
+        spalling_mm: state.spalling_mm,
+        embedded_force_n: 0.0,
+        bridging_force_n: 0.0,
+        deflection_angle_rad: 0.0,
+        regime,
+    }
+}
+
+/// Updates one crossing fiber for the facet's current crack opening (formulation.md §4.4).
+///
+/// * `law`: the fiber type ([`FiberLaw::new`]).
+/// * `geometry`: direction and embedded lengths.
+/// * `opening_mm`: crack-opening vector w of the facet, facet frame (mm), §3.4.
+/// * `normal_strain`: the facet normal strain eps_N (-); the fiber is inactive when it is
+///   negative (activation rule of §4.4).
+/// * `state`: the committed history; the returned state is the trial history.
+///
+/// Pure and allocation-free. Returns the bridging force P_f n'_f (N) and the slips, or a
+/// typed error for non-finite input or (never observed) non-convergence.
+pub fn update_crossing(
+    law: &FiberLaw,
+    geometry: &CrossingGeometry,
+    opening_mm: FacetVector,
+    normal_strain: f64,
+    state: &CrossingState,
+) -> Result<CrossingUpdate, FiberError> {
+    let w = opening_mm;
+    if !(w.is_finite() && normal_strain.is_finite()) {
+        return Err(FiberError::NonFiniteOpening {
+            n: w.n,
+            m: w.m,
+            l: w.l,
+            normal_strain,
+        });
+    }
+    match state.status {
+        CrossingStatus::Ruptured => return Ok(zero_update(state, CrossingRegime::Ruptured)),
+        CrossingStatus::PulledOut => return Ok(zero_update(state, CrossingRegime::PulledOut)),
+        CrossingStatus::Intact => {}
+    }
+    if normal_strain < 0.0 || w == FacetVector::ZERO {
+        return Ok(zero_update(state, CrossingRegime::Inactive));
+    }
+    let sides = [
+        SideLaw::new(law, geometry.l_short_mm),
+        SideLaw::new(law, geometry.l_long_mm),
+    ];
+    let hist = [state.short, state.long];
+    let nf = geometry.direction;
+    let c = nf.n.clamp(-1.0, 1.0);
+    // sin(theta/2) / cos^2(theta/2) with half-angle identities.
+    let kappa = ((0.5 * (1.0 - c)).max(0.0)).sqrt()
+        / (law.spalling_strength_mpa * law.diameter_mm * 0.5 * (1.0 + c));
+    let caps = [
+        sides[0].hardening_cap(&hist[0]),
+        sides[1].hardening_cap(&hist[1]),
+    ];
+    let k_loc = if caps[1] < caps[0] { 1 } else { 0 };
+    let cap = caps[k_loc];
+    let ctx = Ctx {
+        sides,
+        hist,
+        w,
+        nf,
+        kappa,
+        k_sn: law.k_sn,
+        cap,
+    };
+
+    // Total slip at which the hardening regime ends.
+    let v_cap = sides[0].hardening_slip(&hist[0], cap).0 + sides[1].hardening_slip(&hist[1], cap).0;
+    let w2 = w.dot(w);
+    let wn = w.dot(nf);
+    let s_star = if w2.sqrt() <= v_cap {
+        Some(0.0)
+    } else if wn >= v_cap {
+        None
+    } else {
+        Some((w2 - v_cap * v_cap) / (4.0 * (v_cap - wn)))
+    };
+    let s_hist = state.spalling_mm;
+    let p_max = sides[0].peak_force_n().max(sides[1].peak_force_n());
+    let s_up = 1.01 * kappa * (law.k_sn * std::f64::consts::PI).exp() * p_max + 1e-12;
+    let both_fresh = hist[0].max_slip_mm == 0.0 && hist[1].max_slip_mm == 0.0;
+
+    let mut solution: Option<(Case, Trial)> = None;
+    // Step A: hardening regime on [max(s_hist, s*), s_up].
+    if let Some(ss) = s_star {
+        let lo = ss.max(s_hist);
+        let t = ctx.trial(Case::Hardening, lo)?;
+        if t.h <= 0.0 {
+            if lo == s_hist {
+                solution = Some((Case::Hardening, t));
+            }
+        } else {
+            let tb = ctx.trial(Case::Hardening, s_up.max(lo * 1.01 + 1e-12))?;
+            let (root, converged) = if tb.h < 0.0 {
+                ctx.spalling_root(Case::Hardening, t, tb)?
+            } else {
+                (tb, false)
+            };
+            if converged {
+                solution = Some((Case::Hardening, root));
+            } else if both_fresh && root.total_slip <= 1e-12 * w2.sqrt() {
+                // Rigid bond: V = 0 and the spalling equation fixes P <= P_c.
+                let denom = kappa * (law.k_sn * root.phi).exp() * root.dir.n.max(0.0);
+                let p = if denom > 0.0 {
+                    (root.s / denom).min(sides[0].initiation_force_n)
+                } else {
+                    0.0
+                };
+                let pf = (law.k_sn * root.phi).exp() * p;
+                solution = Some((
+                    Case::Hardening,
+                    Trial {
+                        p,
+                        v: [0.0, 0.0],
+                        pf,
+                        total_slip: 0.0,
+                        h: 0.0,
+                        ..root
+                    },
+                ));
+            } else {
+                return Err(FiberError::NoConvergence {
+                    what: "spalling length s_f (hardening regime)",
+                    iterations: MAX_ITER,
+                    residual: root.h,
+                    n: w.n,
+                    m: w.m,
+                    l: w.l,
+                });
+            }
+        }
+    }
+    // Step B: localized regime on [s_hist, min(s*, s_up)].
+    if solution.is_none() {
+        let case = Case::Localized(k_loc);
+        let t = ctx.trial(case, s_hist)?;
+        if t.h <= 0.0 {
+            solution = Some((case, t));
+        } else {
+            let hi = s_star.map_or(s_up, |ss| ss.min(s_up.max(s_hist)));
+            let tb = ctx.trial(case, hi)?;
+            if tb.h >= 0.0 {
+                solution = Some((case, tb));
+            } else {
+                let (root, converged) = ctx.spalling_root(case, t, tb)?;
+                if !converged {
+                    return Err(FiberError::NoConvergence {
+                        what: "spalling length s_f (pullout regime)",
+                        iterations: MAX_ITER,
+                        residual: root.h,
+                        n: w.n,
+                        m: w.m,
+                        l: w.l,
+                    });
+                }
+                solution = Some((case, root));
+            }
+        }
+    }
+    let Some((case, t)) = solution else {
+        // Unreachable: step B always sets a solution or returns.
+        return Err(FiberError::NoConvergence {
+            what: "regime selection",
+            iterations: 0,
+            residual: f64::NAN,
+            n: w.n,
+            m: w.m,
+            l: w.l,
+        });
+    };
+
+    let mut new = *state;
+    new.short.max_slip_mm = state.short.max_slip_mm.max(t.v[0]);
+    new.long.max_slip_mm = state.long.max_slip_mm.max(t.v[1]);
+    new.spalling_mm = t.s.max(s_hist);
+    let mut regime = match case {
+        Case::Hardening if t.v == [0.0, 0.0] && t.p > 0.0 => CrossingRegime::RigidBond,
+        Case::Hardening => CrossingRegime::Embedded,
+        Case::Localized(0) => CrossingRegime::ShortSidePullout,
+        Case::Localized(_) => CrossingRegime::LongSidePullout,
+    };
+    let mut force = t.dir * t.pf;
+    if sides[0].is_pulled_out(&new.short) || sides[1].is_pulled_out(&new.long) {
+        new.status = CrossingStatus::PulledOut;
+        regime = CrossingRegime::PulledOut;
+        force = FacetVector::ZERO;
+    } else if t.pf / law.area_mm2 >= law.tensile_strength_mpa * (-law.k_rup * t.phi).exp() {
+        new.status = CrossingStatus::Ruptured;
+        regime = CrossingRegime::Ruptured;
+        force = FacetVector::ZERO;
+    }
+    let alive = new.status == CrossingStatus::Intact;
+    Ok(CrossingUpdate {
+        force,
+        state: new,
+        slip_short_mm: t.v[0],
+        slip_long_mm: t.v[1],
+        spalling_mm: new.spalling_mm,
+        embedded_force_n: if alive { t.p } else { 0.0 },
+        bridging_force_n: if alive { t.pf } else { 0.0 },
+        deflection_angle_rad: t.phi,
+        regime,
+    })
+}

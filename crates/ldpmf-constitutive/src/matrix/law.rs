@@ -1,0 +1,288 @@
+//! The facet update of the LDPM matrix law (formulation.md §3.1-3.3, §3.5).
+//!
+//! Details formulation.md leaves implicit follow the Abaqus VUEL of the Cusatis group
+//! (`umatLDPM`, 2020 version), read for understanding; see docs/drafts/matrix.md for the list
+//! of choices.
+
+use super::constants::FacetConstants;
+use super::params::MatrixParams;
+use super::state::{FacetState, FacetStrain, FacetStress, FacetUpdate};
+
+/// Advances one facet by the strain increment `d_eps` (dimensionless) given the
+/// tetrahedron's total volumetric strain `eps_v` = (V - V0)/(3 V0) at the end of the increment
+/// (formulation §2). Pure, allocation-free.
+///
+/// * eps_N > [`EPS_N_ZERO`] (after the increment): tension and shear, formulation §3.2 — effective stress
+///   sigma = min(sigma_bt, max(0, sigma_old + E0 (chi - chi_old))) projected back with
+///   sigma_N = sigma eps_N/chi, sigma_{M,L} = alpha sigma eps_{M,L}/chi.
+/// * eps_N <= [`EPS_N_ZERO`]: compression and friction, formulation §3.3 — normal stress bounded by the
+///   pore-collapse/hardening boundary, shear by the frictional boundary (radial return).
+/// * The dissipated energy increment (§3.5) is the trapezoidal work on the inelastic strain
+///   increment, 0.5 (sigma + sigma_old) . (d eps - d sigma / E).
+/// * Elastic mode ([`MatrixParams::is_elastic`]): sigma += diag(E0, E_T, E_T) d eps.
+/// * An increment across eps_N = 0 (crack closing or opening) is split at the crossing, the
+///   part on each side going through its own branch, so that the result does not depend on
+///   where the step boundaries fall (the VUEL, with its tiny explicit steps, does not split).
+#[inline]
+pub fn update(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    state: &FacetState,
+    d_eps: FacetStrain,
+    eps_v: f64,
+) -> FacetUpdate {
+    let n_old = state.strain.n;
+    let n_new = n_old + d_eps.n;
+    let (open_old, open_new) = (n_old > EPS_N_ZERO, n_new > EPS_N_ZERO);
+    if open_old != open_new && !params.is_elastic() {
+        // Fraction of the increment that brings eps_N to zero.
+        let f = n_old / (n_old - n_new);
+        if f >= 1.0 {
+            // eps_N ends within round-off of zero without crossing it: stay on the old side.
+            return update_single(params, c, state, d_eps, eps_v, open_old);
+        }
+        if f > 0.0 {
+            let first = FacetStrain::new(-n_old, f * d_eps.m, f * d_eps.l);
+            let rest = FacetStrain::new(d_eps.n + n_old, d_eps.m - first.m, d_eps.l - first.l);
+            // The first part ends exactly at eps_N = 0 and stays in the branch it started in.
+            let a = update_single(params, c, state, first, eps_v, open_old);
+            let mut b = update_single(params, c, &a.state, rest, eps_v, open_new);
+            b.dissipation += a.dissipation;
+            return b;
+        }
+    }
+    update_single(params, c, state, d_eps, eps_v, open_new)
+}
+
+/// Normal strains at or below this (machine epsilon, 2.2e-16) count as closed: the
+/// compression-friction branch applies (as in the VUEL, which zeroes |eps_N| < EPSILON), so that
+/// round-off around eps_N = 0 does not switch the facet into the tension branch.
+pub const EPS_N_ZERO: f64 = f64::EPSILON;
+
+/// One increment through one branch: tension-shear if `tension`, else compression-friction.
+#[inline]
+fn update_single(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    state: &FacetState,
+    d_eps: FacetStrain,
+    eps_v: f64,
+    tension: bool,
+) -> FacetUpdate {
+    let e0 = params.e0;
+    let alpha = params.alpha;
+    let e_t = alpha * e0;
+    let old = state.stress;
+    let strain = state.strain + d_eps;
+    let eps_t = strain.tangential();
+    let eps_n_max = state.eps_n_max.max(strain.n);
+    let eps_t_max = state.eps_t_max.max(eps_t);
+
+    if params.is_elastic() {
+        let stress = FacetStress::new(
+            old.n + e0 * d_eps.n,
+            old.m + e_t * d_eps.m,
+            old.l + e_t * d_eps.l,
+        );
+        return FacetUpdate {
+            state: FacetState { strain, stress, eps_n_max, eps_t_max, ..*state },
+            dissipation: 0.0,
+        };
+    }
+
+    // Reciprocals once, off the critical path (divisions are the slow operations here).
+    let inv_e0 = 1.0 / e0;
+    let inv_alpha = 1.0 / alpha;
+    let chi_max2 = eps_n_max * eps_n_max + alpha * eps_t_max * eps_t_max;
+    let (stress, inv_e_n) = if tension {
+        let chi_old = state.strain.effective(alpha);
+        let stress =
+            tension_shear(params, c, &old, &strain, chi_old, chi_max2.sqrt(), inv_e0, inv_alpha);
+        (stress, inv_e0)
+    } else {
+        compression_friction(params, &old, &strain, d_eps, eps_v, chi_max2, inv_e0)
+    };
+
+    // Inelastic strain increments and the trapezoidal dissipation (formulation §3.5).
+    let inv_e_t = inv_e0 * inv_alpha;
+    let d_in_n = d_eps.n - (stress.n - old.n) * inv_e_n;
+    let d_in_m = d_eps.m - (stress.m - old.m) * inv_e_t;
+    let d_in_l = d_eps.l - (stress.l - old.l) * inv_e_t;
+    let dissipation = 0.5
+        * ((stress.n + old.n) * d_in_n + (stress.m + old.m) * d_in_m + (stress.l + old.l) * d_in_l);
+
+    FacetUpdate {
+        state: FacetState {
+            strain,
+            stress,
+            eps_n_max,
+            eps_t_max,
+            dissipated: state.dissipated + dissipation,
+        },
+        dissipation,
+    }
+}
+
+/// Strength of the tension-shear boundary at coupling angle omega, sigma_0(omega), MPa
+/// (formulation §3.2), written with sin w = eps_N/chi and cos^2 w = alpha eps_T^2/chi^2 and in
+/// the cancellation-free form sigma_t 2 / (sin w + sqrt(sin^2 w + 4 c cos^2 w)), which equals
+/// sigma_t [-sin w + sqrt(sin^2 w + 4 c cos^2 w)] / (2 c cos^2 w), c = alpha / r_st^2.
+/// `sin_w > 0` (tension) is required.
+#[inline]
+pub fn tensile_strength_at(c: &FacetConstants, sin_w: f64, cos2_w: f64) -> f64 {
+    let k = c.inv_ratio_sq() * cos2_w;
+    if k == 0.0 {
+        return c.sigma_t(); // pure tension, sin w = 1
+    }
+    c.sigma_t() * 2.0 / (sin_w + (sin_w * sin_w + 4.0 * k).sqrt())
+}
+
+/// Tension-shear branch, eps_N > 0 (formulation §3.2). Returns the new stresses.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn tension_shear(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    old: &FacetStress,
+    strain: &FacetStrain,
+    chi_old: f64,
+    chi_max: f64,
+    inv_e0: f64,
+    inv_alpha: f64,
+) -> FacetStress {
+    let e0 = params.e0;
+    let alpha = params.alpha;
+    let eps_n = strain.n;
+    let alpha_eps_t2 = alpha * (strain.m * strain.m + strain.l * strain.l);
+    // Same expression as chi_old (FacetStrain::effective): a zero increment must give
+    // chi - chi_old = 0 exactly, not a round-off that E0 amplifies.
+    let chi = strain.effective(alpha);
+    if !(chi > 0.0) {
+        // eps_N so small that chi underflows: the facet carries nothing.
+        return FacetStress::ZERO;
+    }
+    let inv_chi = 1.0 / chi;
+    let sin_w = eps_n * inv_chi;
+    let cos2_w = alpha_eps_t2 * inv_chi * inv_chi;
+    let s0 = tensile_strength_at(c, sin_w, cos2_w);
+
+    // Boundary sigma_bt = s0 exp(-H0 <chi_max - s0/E0> / s0).
+    let excess = chi_max - s0 * inv_e0;
+    let mut bound = if excess <= 0.0 {
+        s0
+    } else {
+        // 2 omega / pi with omega = atan(eps_N / (sqrt(alpha) eps_T)) in (0, pi/2].
+        let h_s_alpha = params.r_s * e0 * inv_alpha;
+        let weight = if alpha_eps_t2 == 0.0 || params.n_t == 0.0 {
+            1.0
+        } else {
+            (eps_n.atan2(alpha_eps_t2.sqrt()) * std::f64::consts::FRAC_2_PI).powf(params.n_t)
+        };
+        let h0 = h_s_alpha + (c.h_t() - h_s_alpha) * weight;
+        s0 * (-h0 * excess / s0).exp()
+    };
+    // Tensile unloading rule (k_t): below k_t (chi_max - sigma_bt/E0) the boundary vanishes.
+    if params.k_t > 0.0 && chi <= params.k_t * (chi_max - bound * inv_e0) {
+        bound = 0.0;
+    }
+    let s_t2 = old.m * old.m + old.l * old.l;
+    let sigma_old = (old.n * old.n + s_t2 * inv_alpha).sqrt();
+    let sigma = bound.min((sigma_old + e0 * (chi - chi_old)).max(0.0));
+    let f = sigma * inv_chi;
+    FacetStress::new(f * eps_n, alpha * f * strain.m, alpha * f * strain.l)
+}
+
+/// Compression-friction branch, eps_N <= 0 (formulation §3.3). Returns the new stresses and
+/// the reciprocal of the normal modulus used (E0, or E_d after densification).
+#[inline]
+fn compression_friction(
+    params: &MatrixParams,
+    old: &FacetStress,
+    strain: &FacetStrain,
+    d_eps: FacetStrain,
+    eps_v: f64,
+    chi_max2: f64,
+    inv_e0: f64,
+) -> (FacetStress, f64) {
+    let e0 = params.e0;
+    let e_t = params.alpha * e0;
+    let sigma_c0 = params.sigma_c0;
+
+    // Normal stress: pore collapse and compaction boundary sigma_bc.
+    let (e_n, inv_e_n) = if old.n < -sigma_c0 {
+        let e_d = params.e_d_ratio * e0;
+        (e_d, 1.0 / e_d)
+    } else {
+        (e0, inv_e0)
+    };
+    let sigma_bc = compressive_boundary(params, strain.n, eps_v);
+    let sigma_n = (old.n + e_n * d_eps.n).min(0.0).max(-sigma_bc);
+
+    // Shear: cohesive part (softened with r_s > 0, VUEL) plus friction.
+    let sigma_s = params.r_st * params.sigma_t;
+    let cohesion = if params.r_s > 0.0 {
+        let excess = (chi_max2 / params.alpha).sqrt() - sigma_s / e_t;
+        if excess < 0.0 {
+            sigma_s
+        } else {
+            sigma_s * (-params.r_s * e0 * excess / sigma_s).exp()
+        }
+    } else {
+        sigma_s
+    };
+    let bound_t = cohesion + friction_gain(params, sigma_n);
+    let mut sigma_m = old.m + e_t * d_eps.m;
+    let mut sigma_l = old.l + e_t * d_eps.l;
+    let trial = (sigma_m * sigma_m + sigma_l * sigma_l).sqrt();
+    if trial > bound_t {
+        let scale = bound_t / trial;
+        sigma_m *= scale;
+        sigma_l *= scale;
+    }
+    (FacetStress::new(sigma_n, sigma_m, sigma_l), inv_e_n)
+}
+
+/// Magnitude of the compressive boundary sigma_bc, MPa (formulation §3.3), for the facet's
+/// normal strain `eps_n` and the tetrahedron's volumetric strain `eps_v`:
+/// sigma_c0 up to -eps_DV = eps_c0, linear hardening with H_c up to eps_c1 = kappa_c0 eps_c0,
+/// exponential beyond. H_c depends on r_DV, the deviatoric-to-volumetric strain ratio.
+#[inline]
+pub fn compressive_boundary(params: &MatrixParams, eps_n: f64, eps_v: f64) -> f64 {
+    let e0 = params.e0;
+    let sigma_c0 = params.sigma_c0;
+    let eps_d = eps_n - eps_v;
+    let eps_dv = eps_v + params.beta * eps_d;
+    let eps_c0 = sigma_c0 / e0;
+    let eps_c1 = params.kappa_c0 * eps_c0;
+    let eps_v0 = params.kappa_c3 * eps_c0;
+    let r_dv = if eps_v < 0.0 { -eps_d.abs() / (eps_v - eps_v0) } else { eps_d.abs() / eps_v0 };
+    let h_c0 = params.h_c0_ratio * e0;
+    let h_c1 = params.h_c1_ratio * e0;
+    let h_c = (h_c0 - h_c1) / (1.0 + params.kappa_c2 * (r_dv - params.kappa_c1).max(0.0)) + h_c1;
+    let y = -eps_dv;
+    if y <= eps_c0 {
+        sigma_c0
+    } else if y <= eps_c1 {
+        sigma_c0 + (y - eps_c0) * h_c
+    } else {
+        let sigma_c1 = sigma_c0 + (eps_c1 - eps_c0) * h_c;
+        sigma_c1 * ((y - eps_c1) * h_c / sigma_c1).exp()
+    }
+}
+
+/// Frictional shear boundary sigma_bs, MPa (formulation §3.3), for the (new) normal stress
+/// `sigma_n` <= 0 and r_s = 0: sigma_s + (mu_0 - mu_inf) sigma_N0 - mu_inf sigma_N -
+/// (mu_0 - mu_inf) sigma_N0 exp(sigma_N / sigma_N0).
+#[inline]
+pub fn friction_boundary(params: &MatrixParams, sigma_n: f64) -> f64 {
+    params.r_st * params.sigma_t + friction_gain(params, sigma_n)
+}
+
+/// The frictional part of sigma_bs, MPa: (mu_0 - mu_inf) sigma_N0 (1 - exp(sigma_N/sigma_N0))
+/// - mu_inf sigma_N (>= 0 for sigma_N <= 0).
+#[inline]
+fn friction_gain(params: &MatrixParams, sigma_n: f64) -> f64 {
+    let d_mu = params.mu_0 - params.mu_inf;
+    let s_n0 = params.sigma_n0;
+    d_mu * s_n0 * (1.0 - (sigma_n / s_n0).exp()) - params.mu_inf * sigma_n
+}
