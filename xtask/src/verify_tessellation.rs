@@ -19,8 +19,10 @@ pub struct Args {
 pub fn run(args: Args) -> crate::XResult {
     let report = tessellation::run(&args.data)?;
     print!("{}", report.table());
-    let csv = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
+    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let csv = manifest
+        .parent()
+        .unwrap_or(manifest)
         .join("target")
         .join("verify")
         .join("tessellation.csv");

@@ -8,7 +8,9 @@ use ldpmf_constitutive::matrix::{
 };
 
 fn params(file: &str) -> MatrixParams {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/materials").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/materials")
+        .join(file);
     MatrixParams::from_ron_file(&path).unwrap()
 }
 
@@ -39,11 +41,25 @@ fn scaled(d: FacetStrain, k: f64) -> FacetStrain {
 fn elastic_slopes_in_tension_and_shear() {
     let p = params("single_tet.ron");
     let c = FacetConstants::new(&p, 1.0);
-    let (s, diss) = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-6, 0.0, 0.0), 50, 0.0);
+    let (s, diss) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-6, 0.0, 0.0),
+        50,
+        0.0,
+    );
     assert!((s.stress.n - p.e0 * 5e-5).abs() < 1e-9);
     assert!(diss.abs() < 1e-15);
     // Shear under zero normal strain is on the compression side: E_T = alpha E0 until sigma_s.
-    let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(0.0, 1e-6, -2e-6), 50, 0.0);
+    let (s, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(0.0, 1e-6, -2e-6),
+        50,
+        0.0,
+    );
     assert!((s.stress.m - p.e_t() * 5e-5).abs() < 1e-9);
     assert!((s.stress.l + p.e_t() * 1e-4).abs() < 1e-9);
 }
@@ -61,8 +77,8 @@ fn boundary_strengths_match_formulation() {
     let a = p.alpha;
     let r2 = p.r_st * p.r_st;
     let (sn, cs) = (w.sin(), w.cos());
-    let expected = p.sigma_t * (-sn + (sn * sn + 4.0 * a * cs * cs / r2).sqrt())
-        / (2.0 * a * cs * cs / r2);
+    let expected =
+        p.sigma_t * (-sn + (sn * sn + 4.0 * a * cs * cs / r2).sqrt()) / (2.0 * a * cs * cs / r2);
     assert!((tensile_strength_at(&c, sn, cs * cs) - expected).abs() < 1e-12 * expected);
     // Friction boundary at sigma_N = 0 is sigma_s, and grows with compression.
     assert!((friction_boundary(&p, 0.0) - p.r_st * p.sigma_t).abs() < 1e-12);
@@ -77,7 +93,11 @@ fn boundary_strengths_match_formulation() {
 /// lengths from 1 mm to beyond the 0.99 l_t guard.
 #[test]
 fn pure_tension_dissipates_g_t_per_unit_area() {
-    for file in ["single_tet.ron", "paper_table3.ron", "crosscode_specimens.ron"] {
+    for file in [
+        "single_tet.ron",
+        "paper_table3.ron",
+        "crosscode_specimens.ron",
+    ] {
         let p = params(file);
         let g_t = p.tensile_fracture_energy();
         for frac in [0.004, 0.02, 0.1, 0.5, 0.9, 0.985, 1.0, 1.5, 4.0] {
@@ -99,7 +119,10 @@ fn pure_tension_dissipates_g_t_per_unit_area() {
             }
             let per_area = total * l;
             let rel = (per_area - g_t).abs() / g_t;
-            assert!(rel < 0.01, "{file} l = {l} mm: {per_area} N/mm vs G_t {g_t} ({steps} steps)");
+            assert!(
+                rel < 0.01,
+                "{file} l = {l} mm: {per_area} N/mm vs G_t {g_t} ({steps} steps)"
+            );
             assert!((s.dissipated - total).abs() <= 1e-12 * total);
         }
     }
@@ -114,23 +137,53 @@ fn tension_unloading_and_reloading_are_elastic() {
     let c = FacetConstants::new(&p, 1.0);
     let h = 1e-7;
     let peak = p.sigma_t / p.e0;
-    let (s_max, _) =
-        drive(&p, &c, FacetState::default(), FacetStrain::new(h, 0.0, 0.0), (3.0 * peak / h) as usize, 0.0);
+    let (s_max, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(h, 0.0, 0.0),
+        (3.0 * peak / h) as usize,
+        0.0,
+    );
     let sigma_max = s_max.stress.n;
-    assert!(sigma_max < p.sigma_t && sigma_max > 0.5 * p.sigma_t, "softening: {sigma_max}");
+    assert!(
+        sigma_max < p.sigma_t && sigma_max > 0.5 * p.sigma_t,
+        "softening: {sigma_max}"
+    );
     // Unload by a strain that leaves a positive stress.
     let back = 0.5 * sigma_max / p.e0;
-    let (s_un, d_un) = drive(&p, &c, s_max, FacetStrain::new(-back / 100.0, 0.0, 0.0), 100, 0.0);
+    let (s_un, d_un) = drive(
+        &p,
+        &c,
+        s_max,
+        FacetStrain::new(-back / 100.0, 0.0, 0.0),
+        100,
+        0.0,
+    );
     let slope = (sigma_max - s_un.stress.n) / back;
-    assert!((slope - p.e0).abs() < 1e-6 * p.e0, "unloading slope {slope}");
+    assert!(
+        (slope - p.e0).abs() < 1e-6 * p.e0,
+        "unloading slope {slope}"
+    );
     assert!(d_un.abs() < 1e-12);
     // The crack opening stays that of the maximum state (elastic unloading keeps w_N).
     let w_max = s_max.crack_opening(&p, &c).n;
     let w_un = s_un.crack_opening(&p, &c).n;
     assert!((w_max - w_un).abs() < 1e-12 && w_max > 0.0);
     // Reload to the same strain: same stress.
-    let (s_re, d_re) = drive(&p, &c, s_un, FacetStrain::new(back / 100.0, 0.0, 0.0), 100, 0.0);
-    assert!((s_re.stress.n - sigma_max).abs() < 1e-9, "{} vs {sigma_max}", s_re.stress.n);
+    let (s_re, d_re) = drive(
+        &p,
+        &c,
+        s_un,
+        FacetStrain::new(back / 100.0, 0.0, 0.0),
+        100,
+        0.0,
+    );
+    assert!(
+        (s_re.stress.n - sigma_max).abs() < 1e-9,
+        "{} vs {sigma_max}",
+        s_re.stress.n
+    );
     assert!(d_re.abs() < 1e-12);
     // Beyond: softening continues on the boundary, dissipating energy.
     let (s_more, d_more) = drive(&p, &c, s_re, FacetStrain::new(h, 0.0, 0.0), 100, 0.0);
@@ -144,17 +197,49 @@ fn crack_closure_is_clamped_then_compressive() {
     let p = params("single_tet.ron");
     let c = FacetConstants::new(&p, 1.0);
     let peak = p.sigma_t / p.e0;
-    let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-7, 0.0, 0.0), (4.0 * peak / 1e-7) as usize, 0.0);
+    let (s, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-7, 0.0, 0.0),
+        (4.0 * peak / 1e-7) as usize,
+        0.0,
+    );
     let n0 = s.strain.n;
     // Back to eps_N = +1e-6 (still open): zero stress.
-    let (s1, _) = drive(&p, &c, s, FacetStrain::new(-(n0 - 1e-6) / 50.0, 0.0, 0.0), 50, 0.0);
+    let (s1, _) = drive(
+        &p,
+        &c,
+        s,
+        FacetStrain::new(-(n0 - 1e-6) / 50.0, 0.0, 0.0),
+        50,
+        0.0,
+    );
     assert_eq!(s1.stress.n, 0.0);
     // Close to -1e-5 in one step or in 100 steps: same compressive stress E0 * eps_N (the
     // increment across eps_N = 0 is split at the crossing).
     let target = -1e-5;
-    let one = update(&p, &c, &s1, FacetStrain::new(target - s1.strain.n, 0.0, 0.0), 0.0).state;
-    let (many, _) = drive(&p, &c, s1, FacetStrain::new((target - s1.strain.n) / 100.0, 0.0, 0.0), 100, 0.0);
-    assert!((one.stress.n - p.e0 * target).abs() < 1e-9, "{}", one.stress.n);
+    let one = update(
+        &p,
+        &c,
+        &s1,
+        FacetStrain::new(target - s1.strain.n, 0.0, 0.0),
+        0.0,
+    )
+    .state;
+    let (many, _) = drive(
+        &p,
+        &c,
+        s1,
+        FacetStrain::new((target - s1.strain.n) / 100.0, 0.0, 0.0),
+        100,
+        0.0,
+    );
+    assert!(
+        (one.stress.n - p.e0 * target).abs() < 1e-9,
+        "{}",
+        one.stress.n
+    );
     assert!((many.stress.n - one.stress.n).abs() < 1e-9);
 }
 
@@ -165,10 +250,20 @@ fn pore_collapse_plateau() {
     let p = params("single_tet.ron");
     let c = FacetConstants::new(&p, 1.0);
     let eps_c0 = p.sigma_c0 / p.e0;
-    let (s, diss) = drive(&p, &c, FacetState::default(), FacetStrain::new(-eps_c0 / 100.0, 0.0, 0.0), 500, 0.0);
+    let (s, diss) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(-eps_c0 / 100.0, 0.0, 0.0),
+        500,
+        0.0,
+    );
     assert!((s.stress.n + p.sigma_c0).abs() < 1e-9, "{}", s.stress.n);
     // Dissipation = sigma_c0 times the plastic strain 4 eps_c0.
-    assert!((diss - p.sigma_c0 * 4.0 * eps_c0).abs() < 1e-6 * diss, "{diss}");
+    assert!(
+        (diss - p.sigma_c0 * 4.0 * eps_c0).abs() < 1e-6 * diss,
+        "{diss}"
+    );
 }
 
 /// Hydrostatic compression (eps_N = eps_V, eps_D = 0, r_DV = 0 so H_c = H_c0): linear
@@ -214,7 +309,10 @@ fn compaction_hardening_follows_the_boundary() {
         }
         expected_prev = expected;
     }
-    assert!(on_boundary > 1000, "the path must run along the boundary: {on_boundary} steps");
+    assert!(
+        on_boundary > 1000,
+        "the path must run along the boundary: {on_boundary} steps"
+    );
 }
 
 /// Densification: once sigma_N < -sigma_c0 the normal unloading modulus is E_d.
@@ -233,7 +331,10 @@ fn densified_unloading_uses_e_d() {
     assert!(before < -p.sigma_c0);
     let d = 1e-5;
     let eps_v = s.strain.n + d;
-    let after = update(&p, &c, &s, FacetStrain::new(d, 0.0, 0.0), eps_v).state.stress.n;
+    let after = update(&p, &c, &s, FacetStrain::new(d, 0.0, 0.0), eps_v)
+        .state
+        .stress
+        .n;
     assert!(((after - before) / d - 2.0 * p.e0).abs() < 1e-6 * p.e0);
 }
 
@@ -248,16 +349,34 @@ fn friction_limit_holds() {
         let c = FacetConstants::new(&p, 1.0);
         // Compress elastically to sigma_N = -60 MPa (eps_V = 0: boundary sigma_c0 = 120).
         let eps_n = -60.0 / p.e0;
-        let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(eps_n / 10.0, 0.0, 0.0), 10, 0.0);
+        let (s, _) = drive(
+            &p,
+            &c,
+            FacetState::default(),
+            FacetStrain::new(eps_n / 10.0, 0.0, 0.0),
+            10,
+            0.0,
+        );
         assert!((s.stress.n + 60.0).abs() < 1e-9);
         let (s, diss) = drive(&p, &c, s, FacetStrain::new(0.0, 3e-5, 4e-5), 2000, 0.0);
         let limit = friction_boundary(&p, -60.0);
-        let manual = p.r_st * p.sigma_t + (p.mu_0 - mu_inf) * p.sigma_n0 * (1.0 - (-60.0 / p.sigma_n0).exp())
+        let manual = p.r_st * p.sigma_t
+            + (p.mu_0 - mu_inf) * p.sigma_n0 * (1.0 - (-60.0 / p.sigma_n0).exp())
             + mu_inf * 60.0;
         assert!((limit - manual).abs() < 1e-9);
-        assert!((s.stress.tangential() - limit).abs() < 1e-9 * limit, "{} vs {limit}", s.stress.tangential());
-        assert!((s.stress.m / s.stress.l - 0.75).abs() < 1e-12, "radial return keeps the direction");
-        assert!((s.stress.n + 60.0).abs() < 1e-9, "shear does not change sigma_N");
+        assert!(
+            (s.stress.tangential() - limit).abs() < 1e-9 * limit,
+            "{} vs {limit}",
+            s.stress.tangential()
+        );
+        assert!(
+            (s.stress.m / s.stress.l - 0.75).abs() < 1e-12,
+            "radial return keeps the direction"
+        );
+        assert!(
+            (s.stress.n + 60.0).abs() < 1e-9,
+            "shear does not change sigma_N"
+        );
         assert!(diss > 0.0);
     }
 }
@@ -267,7 +386,11 @@ fn elastic_mode_is_linear_and_dissipation_free() {
     let p = MatrixParams::elastic(60273.0, 0.25, 2.338e-9);
     let c = FacetConstants::new(&p, 5.0);
     let mut s = FacetState::default();
-    for d in [FacetStrain::new(1e-3, -2e-3, 5e-4), FacetStrain::new(-5e-2, 1e-2, 0.0), FacetStrain::new(1.0, 0.0, -1.0)] {
+    for d in [
+        FacetStrain::new(1e-3, -2e-3, 5e-4),
+        FacetStrain::new(-5e-2, 1e-2, 0.0),
+        FacetStrain::new(1.0, 0.0, -1.0),
+    ] {
         let up = update(&p, &c, &s, d, -0.3);
         assert_eq!(up.dissipation, 0.0);
         s = up.state;
@@ -285,12 +408,26 @@ fn crack_opening_of_a_separated_facet() {
     let p = params("single_tet.ron");
     let l = 2.0;
     let c = FacetConstants::new(&p, l);
-    let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-5, 0.0, 0.0), 20_000, 0.0);
+    let (s, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-5, 0.0, 0.0),
+        20_000,
+        0.0,
+    );
     assert!(s.stress.n < 1e-12);
     let w = s.crack_opening(&p, &c);
     assert!((w.n - l * s.strain.n).abs() < 1e-12 && w.m == 0.0 && w.l == 0.0);
     // Before the peak the opening is zero.
-    let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-6, 0.0, 0.0), 50, 0.0);
+    let (s, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-6, 0.0, 0.0),
+        50,
+        0.0,
+    );
     assert!(s.crack_opening(&p, &c).norm() < 1e-15);
 }
 
@@ -315,7 +452,14 @@ fn tensile_unloading_parameter() {
     p.k_t = 0.9;
     let c = FacetConstants::new(&p, 1.0);
     let peak = p.sigma_t / p.e0;
-    let (s, _) = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-7, 0.0, 0.0), (3.0 * peak / 1e-7) as usize, 0.0);
+    let (s, _) = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-7, 0.0, 0.0),
+        (3.0 * peak / 1e-7) as usize,
+        0.0,
+    );
     let chi_max = s.strain.n;
     let threshold = p.k_t * (chi_max - s.stress.n / p.e0);
     // Unload to just below the threshold: stress 0.
@@ -324,7 +468,15 @@ fn tensile_unloading_parameter() {
     assert_eq!(un.stress.n, 0.0);
     // With k_t = 0 the same unloading leaves a positive stress.
     p.k_t = 0.0;
-    let s0 = drive(&p, &c, FacetState::default(), FacetStrain::new(1e-7, 0.0, 0.0), (3.0 * peak / 1e-7) as usize, 0.0).0;
+    let s0 = drive(
+        &p,
+        &c,
+        FacetState::default(),
+        FacetStrain::new(1e-7, 0.0, 0.0),
+        (3.0 * peak / 1e-7) as usize,
+        0.0,
+    )
+    .0;
     let un0 = update(&p, &c, &s0, FacetStrain::new(-1e-6, 0.0, 0.0), 0.0).state;
     assert!(un0.stress.n > 0.0);
 }
@@ -337,5 +489,8 @@ fn zero_increment_on_virgin_facet() {
     assert_eq!(up.state, FacetState::default());
     assert_eq!(up.dissipation, 0.0);
     // Scaling helper used by the property tests.
-    assert_eq!(scaled(FacetStrain::new(1.0, 2.0, 3.0), 2.0), FacetStrain::new(2.0, 4.0, 6.0));
+    assert_eq!(
+        scaled(FacetStrain::new(1.0, 2.0, 3.0), 2.0),
+        FacetStrain::new(2.0, 4.0, 6.0)
+    );
 }

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use ldpmf_constitutive::matrix::{MatrixParams, MatrixParamsError};
 
 fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data")
+        .join(rel)
 }
 
 fn single_tet() -> MatrixParams {
@@ -26,8 +28,14 @@ fn material_files_parse_and_validate() {
     assert_eq!(spec.density, 2.338e-9);
 
     let tet = single_tet();
-    assert_eq!((tet.e0, tet.alpha, tet.sigma_t, tet.l_t), (30000.0, 0.2, 3.0, 250.0));
-    assert_eq!((tet.kappa_c0, tet.kappa_c1, tet.h_c0_ratio, tet.mu_0), (3.0, 0.5, 0.33, 0.4));
+    assert_eq!(
+        (tet.e0, tet.alpha, tet.sigma_t, tet.l_t),
+        (30000.0, 0.2, 3.0, 250.0)
+    );
+    assert_eq!(
+        (tet.kappa_c0, tet.kappa_c1, tet.h_c0_ratio, tet.mu_0),
+        (3.0, 0.5, 0.33, 0.4)
+    );
 }
 
 #[test]
@@ -36,7 +44,10 @@ fn omitted_vuel_fields_take_their_defaults() {
         n_t: 0.2, sigma_c0: 195.0, h_c0_ratio: 0.2, kappa_c0: 2.7, kappa_c1: 1.0, kappa_c2: 5.0,
         mu_0: 0.25, mu_inf: 0.0, sigma_n0: 600.0, e_d_ratio: 1.0 )";
     let p = MatrixParams::from_ron_str(text).unwrap();
-    assert_eq!((p.h_c1_ratio, p.kappa_c3, p.beta, p.k_t, p.r_s), (0.1, 0.1, 0.0, 0.0, 0.0));
+    assert_eq!(
+        (p.h_c1_ratio, p.kappa_c3, p.beta, p.k_t, p.r_s),
+        (0.1, 0.1, 0.0, 0.0, 0.0)
+    );
     let full = MatrixParams::from_ron_file(&data("materials/paper_table3.ron")).unwrap();
     assert_eq!(p, full);
 }
@@ -67,8 +78,14 @@ fn bad_files_name_the_field() {
         let err = MatrixParams::from_ron_file(&path).unwrap_err();
         assert_eq!(err.field(), Some(field), "{file}: {err}");
         let msg = err.to_string();
-        assert!(msg.contains(field), "{file}: message does not name `{field}`: {msg}");
-        assert!(msg.contains(file), "{file}: message does not name the file: {msg}");
+        assert!(
+            msg.contains(field),
+            "{file}: message does not name `{field}`: {msg}"
+        );
+        assert!(
+            msg.contains(file),
+            "{file}: message does not name the file: {msg}"
+        );
         assert!(msg.contains("Fix:"), "{file}: message gives no fix: {msg}");
         // The same text from a string: the field is named, the origin is `<string>`.
         let text = std::fs::read_to_string(&path).unwrap();
@@ -84,7 +101,10 @@ fn invalid_value_message_names_value_and_fix() {
     assert!(msg.contains("-30000"), "{msg}");
     assert!(matches!(err, MatrixParamsError::InFile { .. }));
     let typo = MatrixParams::from_ron_file(&data("bad/matrix_typo_field.ron")).unwrap_err();
-    assert!(typo.to_string().contains("kappa_c2"), "the fix lists the accepted names: {typo}");
+    assert!(
+        typo.to_string().contains("kappa_c2"),
+        "the fix lists the accepted names: {typo}"
+    );
 }
 
 #[test]
@@ -110,14 +130,22 @@ fn syntax_error_reports_position() {
 fn validate_rejects_each_bad_field() {
     type Setter = fn(&mut MatrixParams, f64);
     let cases: &[(&str, Setter, &[f64])] = &[
-        ("density", |p, v| p.density = v, &[0.0, -1e-9, f64::INFINITY]),
+        (
+            "density",
+            |p, v| p.density = v,
+            &[0.0, -1e-9, f64::INFINITY],
+        ),
         ("e0", |p, v| p.e0 = v, &[0.0, -1.0, f64::INFINITY]),
         ("alpha", |p, v| p.alpha = v, &[0.0, -0.1, 1.01]),
         ("sigma_t", |p, v| p.sigma_t = v, &[0.0, -2.0, f64::INFINITY]),
         ("l_t", |p, v| p.l_t = v, &[0.0, -5.0, f64::INFINITY]),
         ("r_st", |p, v| p.r_st = v, &[0.0, -1.0]),
         ("n_t", |p, v| p.n_t = v, &[-0.1, f64::INFINITY]),
-        ("sigma_c0", |p, v| p.sigma_c0 = v, &[0.0, -1.0, f64::INFINITY]),
+        (
+            "sigma_c0",
+            |p, v| p.sigma_c0 = v,
+            &[0.0, -1.0, f64::INFINITY],
+        ),
         ("h_c0_ratio", |p, v| p.h_c0_ratio = v, &[-0.1]),
         ("h_c1_ratio", |p, v| p.h_c1_ratio = v, &[-0.1]),
         ("kappa_c0", |p, v| p.kappa_c0 = v, &[0.5, -1.0]),
@@ -156,4 +184,3 @@ fn elastic_mode_validates_only_with_both_strengths_infinite() {
     assert_eq!(half.validate().unwrap_err().field(), Some("sigma_c0"));
     assert!(!single_tet().is_elastic());
 }
-

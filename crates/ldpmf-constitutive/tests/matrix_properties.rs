@@ -10,9 +10,29 @@ use proptest::prelude::*;
 /// Valid parameter sets spanning wide ranges (all rules of `validate`).
 fn params_strategy() -> impl Strategy<Value = MatrixParams> {
     (
-        (1e3..1e5f64, 0.05..1.0f64, 0.5..10.0f64, 10.0..1e4f64, 0.5..5.0f64, 0.0..1.0f64),
-        (10.0..500.0f64, 0.0..1.0f64, 0.0..0.5f64, 1.0..10.0f64, 0.0..2.0f64, 0.0..10.0f64),
-        (0.01..1.0f64, 0.0..1.0f64, 0.0..0.5f64, 50.0..1000.0f64, 0.5..3.0f64),
+        (
+            1e3..1e5f64,
+            0.05..1.0f64,
+            0.5..10.0f64,
+            10.0..1e4f64,
+            0.5..5.0f64,
+            0.0..1.0f64,
+        ),
+        (
+            10.0..500.0f64,
+            0.0..1.0f64,
+            0.0..0.5f64,
+            1.0..10.0f64,
+            0.0..2.0f64,
+            0.0..10.0f64,
+        ),
+        (
+            0.01..1.0f64,
+            0.0..1.0f64,
+            0.0..0.5f64,
+            50.0..1000.0f64,
+            0.5..3.0f64,
+        ),
         (0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64),
     )
         .prop_map(|(a, b, c, d)| MatrixParams {
@@ -63,7 +83,10 @@ fn tensile_boundary(p: &MatrixParams, l: f64, s: &FacetState) -> f64 {
     let (sigma_t, h_t) = if l < 0.99 * p.l_t {
         (p.sigma_t, 2.0 * p.e0 / (p.l_t / l - 1.0))
     } else {
-        (p.sigma_t * (0.99 * p.l_t / l).sqrt(), 2.0 * p.e0 / (1.0 / 0.99 - 1.0))
+        (
+            p.sigma_t * (0.99 * p.l_t / l).sqrt(),
+            2.0 * p.e0 / (1.0 / 0.99 - 1.0),
+        )
     };
     let e = s.strain;
     let eps_t = (e.m * e.m + e.l * e.l).sqrt();
@@ -77,7 +100,8 @@ fn tensile_boundary(p: &MatrixParams, l: f64, s: &FacetState) -> f64 {
     let (sn, c2) = (omega.sin(), omega.cos().powi(2));
     let s0 = sigma_t * 2.0 / (sn + (sn * sn + 4.0 * c2 / (r * r)).sqrt());
     let h_s = p.r_s * p.e0;
-    let h0 = h_s / p.alpha + (h_t - h_s / p.alpha) * (2.0 * omega / std::f64::consts::PI).powf(p.n_t);
+    let h0 =
+        h_s / p.alpha + (h_t - h_s / p.alpha) * (2.0 * omega / std::f64::consts::PI).powf(p.n_t);
     let chi_max = (s.eps_n_max.powi(2) + p.alpha * s.eps_t_max.powi(2)).sqrt();
     s0 * (-h0 * (chi_max - s0 / p.e0).max(0.0) / s0).exp()
 }
@@ -89,7 +113,11 @@ fn compressive_bound(p: &MatrixParams, eps_n: f64, eps_v: f64) -> f64 {
     let eps_c0 = p.sigma_c0 / p.e0;
     let eps_c1 = p.kappa_c0 * eps_c0;
     let eps_v0 = p.kappa_c3 * eps_c0;
-    let r_dv = if eps_v <= 0.0 { -eps_d.abs() / (eps_v - eps_v0) } else { eps_d.abs() / eps_v0 };
+    let r_dv = if eps_v <= 0.0 {
+        -eps_d.abs() / (eps_v - eps_v0)
+    } else {
+        eps_d.abs() / eps_v0
+    };
     let (h_c0, h_c1) = (p.h_c0_ratio * p.e0, p.h_c1_ratio * p.e0);
     let h_c = (h_c0 - h_c1) / (1.0 + p.kappa_c2 * (r_dv - p.kappa_c1).max(0.0)) + h_c1;
     if -eps_dv <= eps_c1 {

@@ -29,15 +29,29 @@ struct Table {
 
 impl Table {
     fn parse(text: &str) -> Table {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-        let header = lines.next().unwrap().split(',').map(|s| s.trim().to_string()).collect();
+        let mut lines = text
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+        let header = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
         let rows = lines
-            .map(|l| l.split(',').map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN)).collect())
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect()
+            })
             .collect();
         Table { header, rows }
     }
     fn col(&self, name: &str) -> usize {
-        self.header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"))
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name}"))
     }
 }
 
@@ -76,21 +90,29 @@ fn replay(
                 target.l - state.strain.l,
             );
             state = update(params, &c, &state, d, eps_v[k]).state;
-            for (mine, reference) in
-                [(state.stress.n, row[cols[0]]), (state.stress.m, row[cols[1]]), (state.stress.l, row[cols[2]])]
-            {
+            for (mine, reference) in [
+                (state.stress.n, row[cols[0]]),
+                (state.stress.m, row[cols[1]]),
+                (state.stress.l, row[cols[2]]),
+            ] {
                 sq_err += (mine - reference).powi(2);
                 sq_ref += reference * reference;
                 if (mine - reference).abs() > max_abs {
                     max_abs = (mine - reference).abs();
                     if std::env::var_os("LDPMF_REPLAY_DEBUG").is_some() {
-                        println!("  new max: facet {f} row {k} mine {mine} ref {reference} strain {:?}", state.strain);
+                        println!(
+                            "  new max: facet {f} row {k} mine {mine} ref {reference} strain {:?}",
+                            state.strain
+                        );
                     }
                 }
             }
         }
     }
-    ReplayError { rel_rms: (sq_err / sq_ref).sqrt(), max_abs }
+    ReplayError {
+        rel_rms: (sq_err / sq_ref).sqrt(),
+        max_abs,
+    }
 }
 
 #[test]
@@ -105,11 +127,23 @@ fn single_tet_vuel_regular_case1_strain_replay() {
     // 7 (2-3), 9 and 10 (2-4); every edge of the regular tet is 1 mm long.
     let ids = [1, 7, 9, 10];
     let err = replay(&params, &table, &ids, &[1.0; 4], &eps_v);
-    println!("regular case 1: relative RMS {:.4} %, max |error| {:.4} MPa", 100.0 * err.rel_rms, err.max_abs);
+    println!(
+        "regular case 1: relative RMS {:.4} %, max |error| {:.4} MPa",
+        100.0 * err.rel_rms,
+        err.max_abs
+    );
     // Measured: 0.0008 % and 0.075 MPa (the largest deviation sits at the load reversal
     // t = 0.2 s, whose peak row the decimated data lack).
-    assert!(err.rel_rms < 1e-4, "relative RMS {} exceeds 0.01 %", err.rel_rms);
-    assert!(err.max_abs < 0.1, "max |error| {} MPa exceeds 0.1 MPa", err.max_abs);
+    assert!(
+        err.rel_rms < 1e-4,
+        "relative RMS {} exceeds 0.01 %",
+        err.rel_rms
+    );
+    assert!(
+        err.max_abs < 0.1,
+        "max |error| {} MPa exceeds 0.1 MPa",
+        err.max_abs
+    );
 }
 
 // ---- full suite (needs ../shared) ----------------------------------------------------------
@@ -138,8 +172,11 @@ fn volume(x: &[[f64; 3]]) -> f64 {
 
 /// Piecewise-linear amplitude `name` at time t.
 fn amplitude(table: &[(String, f64, f64)], name: &str, t: f64) -> f64 {
-    let pts: Vec<(f64, f64)> =
-        table.iter().filter(|(n, _, _)| n == name).map(|(_, a, b)| (*a, *b)).collect();
+    let pts: Vec<(f64, f64)> = table
+        .iter()
+        .filter(|(n, _, _)| n == name)
+        .map(|(_, a, b)| (*a, *b))
+        .collect();
     if t <= pts[0].0 {
         return pts[0].1;
     }
@@ -160,7 +197,11 @@ fn eps_v_history(case_dir: &Path, prefix: &str, times: &[f64]) -> (Vec<f64>, Vec
         .skip(1)
         .map(|l| {
             let v: Vec<&str> = l.split(',').collect();
-            (v[0].to_string(), v[1].parse().unwrap(), v[2].parse().unwrap())
+            (
+                v[0].to_string(),
+                v[1].parse().unwrap(),
+                v[2].parse().unwrap(),
+            )
         })
         .collect();
     let bcs: Vec<(usize, usize, f64, String)> = std::fs::read_to_string(case_dir.join("bcs.csv"))
@@ -169,8 +210,14 @@ fn eps_v_history(case_dir: &Path, prefix: &str, times: &[f64]) -> (Vec<f64>, Vec
         .skip(1)
         .filter_map(|l| {
             let v: Vec<&str> = l.split(',').collect();
-            (v[2] == "prescribed")
-                .then(|| (v[0].parse().unwrap(), v[1].parse().unwrap(), v[3].parse().unwrap(), v[4].to_string()))
+            (v[2] == "prescribed").then(|| {
+                (
+                    v[0].parse().unwrap(),
+                    v[1].parse().unwrap(),
+                    v[3].parse().unwrap(),
+                    v[4].to_string(),
+                )
+            })
         })
         .collect();
     let v0 = volume(&nodes);
@@ -195,7 +242,20 @@ fn single_tet_vuel_strain_replay_all_cases() {
     let params = single_tet_params();
     let suite = repo_root().join("../shared/benchmarks/ldpm-crosscode/single-tet");
     // Facet f (1-based) joins these 1-based nodes (benchmark README).
-    let pairs = [(1, 2), (1, 2), (1, 3), (1, 3), (1, 4), (1, 4), (2, 3), (2, 3), (2, 4), (2, 4), (3, 4), (3, 4)];
+    let pairs = [
+        (1, 2),
+        (1, 2),
+        (1, 3),
+        (1, 3),
+        (1, 4),
+        (1, 4),
+        (2, 3),
+        (2, 3),
+        (2, 4),
+        (2, 4),
+        (3, 4),
+        (3, 4),
+    ];
     let mut worst: f64 = 0.0;
     for (geo, prefix, cases) in [
         ("regular", "LDPM_debugRegTet", &[1, 3, 5, 6, 7][..]),
@@ -203,7 +263,8 @@ fn single_tet_vuel_strain_replay_all_cases() {
     ] {
         for &case in cases {
             let dir = suite.join(geo).join(format!("case{case}"));
-            let table = Table::parse(&std::fs::read_to_string(dir.join("abaqus_facets.csv")).unwrap());
+            let table =
+                Table::parse(&std::fs::read_to_string(dir.join("abaqus_facets.csv")).unwrap());
             let tc = table.col("time");
             let times: Vec<f64> = table.rows.iter().map(|r| r[tc]).collect();
             let (eps_v, nodes) = eps_v_history(&dir, prefix, &times);

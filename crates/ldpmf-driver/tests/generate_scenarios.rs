@@ -93,12 +93,10 @@ fn small_scenario_generates_same_files_with_one_and_two_threads() {
     }
     let hash = |dir: &Path| {
         let text = std::fs::read_to_string(dir.join("summary.ron")).unwrap();
-        let line = text
-            .lines()
+        text.lines()
             .find(|l| l.contains("content_hash"))
             .unwrap()
-            .to_string();
-        line
+            .to_string()
     };
     assert_eq!(hash(&outputs[0]), hash(&outputs[1]));
     // The written scenario reproduces the meso-structure.
@@ -120,7 +118,7 @@ fn bad(name: &str) -> ScenarioError {
             .err()
             .map(|source| ScenarioError::Invalid {
                 path: path.clone(),
-                source,
+                source: Box::new(source),
             })
     });
     let e = e.unwrap_or_else(|| panic!("{name} was accepted"));
@@ -146,70 +144,52 @@ fn bad_scenarios_give_typed_errors() {
     assert!(matches!(&e, ScenarioError::Parse { line: 4, .. }), "{e}");
     let e = bad("scenario_d0_above_da.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Mix(MixError::MinAboveMax { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Mix(MixError::MinAboveMax { .. })
+        )),
         "{e}"
     );
     let e = bad("scenario_degenerate_specimen.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Specimen(SpecimenError::Degenerate { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Specimen(SpecimenError::Degenerate { .. })
+        )),
         "{e}"
     );
     assert!(e.to_string().contains("specimen.height_mm"));
     let e = bad("scenario_volume_fraction_too_high.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Packing(PackingError::VolumeFractionTooHigh { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Packing(PackingError::VolumeFractionTooHigh { .. })
+        )),
         "{e}"
     );
     let e = bad("scenario_fiber_too_long.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Fiber(FiberError::TooLong { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Fiber(FiberError::TooLong { .. })
+        )),
         "{e}"
     );
     let e = bad("scenario_missing_fiber_list.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Fiber(FiberError::ListIo { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Fiber(FiberError::ListIo { .. })
+        )),
         "{e}"
     );
     assert!(e.to_string().contains("no_such_fibers.csv"));
     let e = bad("scenario_bad_fiber_list.ron");
     assert!(
-        matches!(
-            &e,
-            ScenarioError::Invalid {
-                source: GeometryError::Fiber(FiberError::ListParse { .. }),
-                ..
-            }
-        ),
+        invalid(&e, |g| matches!(
+            g,
+            GeometryError::Fiber(FiberError::ListParse { .. })
+        )),
         "{e}"
     );
     let e = Scenario::from_file(&data("bad/no_such_scenario.ron")).unwrap_err();

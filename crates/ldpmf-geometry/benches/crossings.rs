@@ -101,6 +101,16 @@ fn bench(c: &mut Criterion) {
                 meso.fibers.len(),
                 meso.crossings.len()
             );
+            let mut best = f64::INFINITY;
+            for _ in 0..10 {
+                let t = std::time::Instant::now();
+                black_box(find_crossings(&meso.facets, &meso.fibers));
+                best = best.min(t.elapsed().as_secs_f64());
+            }
+            eprintln!(
+                "find_crossings on the meso-structure: best of 10 = {:.1} ms",
+                1e3 * best
+            );
             let mut g = c.benchmark_group("en14651_mesostructure");
             g.sample_size(20);
             g.bench_function("find_crossings", |b| {
@@ -113,7 +123,8 @@ fn bench(c: &mut Criterion) {
 }
 
 /// `data/scenarios/en14651_sf35.ron` without its description.
-const EN14651_SF35: &str = "(
+const EN14651_SF35: &str = "#![enable(implicit_some, unwrap_variant_newtypes)]
+(
     specimen: NotchedPrism(length_mm: 550.0, width_mm: 150.0, height_mm: 150.0,
         notch_width_mm: 4.0, notch_depth_mm: 25.0),
     mix: (cement_kg_m3: 357.0, water_cement_ratio: 0.49, air_fraction: 0.03,

@@ -6,11 +6,17 @@
 //!
 //! Usage (the caller owns the seed):
 //!
-//! ```ignore
+//! ```
+//! use ldpmf_geometry::fiber::{FiberSpec, generate_fibers};
+//! use ldpmf_geometry::specimen::{NotchedPrism, Specimen};
 //! use rand::SeedableRng;
-//! let spec: FiberSpec = ron::from_str("(length_mm: 50.0, diameter_mm: 1.0, volume_fraction: 0.0045)")?;
-//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-//! let fibers = generate_fibers(&spec, &specimen, &mut rng)?;
+//!
+//! let spec: FiberSpec =
+//!     ron::from_str("(length_mm: 50.0, diameter_mm: 1.0, volume_fraction: 0.0045)").unwrap();
+//! let beam = NotchedPrism::en14651();
+//! let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+//! let fibers = generate_fibers(&spec, &beam, &mut rng).unwrap();
+//! assert_eq!(fibers.len(), spec.count(beam.volume())); // 1417 SF-35 fibers
 //! ```
 //!
 //! Positions and orientations come from a [`FiberDistribution`]; the built-ins are selected in
@@ -152,7 +158,11 @@ impl FiberSpec {
     /// Check the numbers (finite, positive, V_f in [0, 1), ...) and the distribution parameters.
     pub fn validate(&self) -> Result<(), FiberError> {
         positive("fibers.length_mm", self.length, "give L_f in mm, e.g. 50.0")?;
-        positive("fibers.diameter_mm", self.diameter, "give d_f in mm, e.g. 1.0")?;
+        positive(
+            "fibers.diameter_mm",
+            self.diameter,
+            "give d_f in mm, e.g. 1.0",
+        )?;
         if !(self.volume_fraction.is_finite() && (0.0..1.0).contains(&self.volume_fraction)) {
             return Err(FiberError::InvalidSpec {
                 field: "fibers.volume_fraction".into(),

@@ -521,7 +521,7 @@ impl Mesostructure {
 
         // 6. Cells.
         let t = Instant::now();
-        let cells = cell_properties(&positions, &facets)?;
+        let cells = cell_properties(&positions, &lattice.tetrahedra, &facets)?;
         let rho = spec.mix.density_t_mm3();
         let masses: Vec<NodeMass> = cells.iter().map(|c| c.with_density(rho)).collect();
         times.cells = seconds(t);

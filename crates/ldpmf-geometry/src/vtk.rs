@@ -356,14 +356,22 @@ pub struct PvdEntry {
 
 /// A ParaView time series: a `.pvd` collection of VTU files with their times.
 ///
-/// ```ignore
+/// ```
+/// use ldpmf_geometry::fiber::Fiber;
+/// use ldpmf_geometry::vtk::{PvdCollection, write_fibers};
+/// use nalgebra::Point3;
+///
+/// let dir = std::env::temp_dir().join("ldpmf_pvd_doc");
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let fibers = [Fiber::new(Point3::origin(), Point3::new(0.0, 0.0, 50.0)).unwrap()];
 /// let mut pvd = PvdCollection::new();
-/// for (k, t) in times.iter().enumerate() {
-///     let name = format!("facets_{k:05}.vtu");
-///     write_facets(&dir.join(&name), &facets, &[("damage", &damage)])?;
+/// for (k, t) in [0.0, 1e-3].iter().enumerate() {
+///     let name = format!("fibers_{k:05}.vtu");
+///     let force = [1000.0 * t];
+///     write_fibers(&dir.join(&name), &fibers, &[("force_N", &force)]).unwrap();
 ///     pvd.push(*t, name);
 /// }
-/// pvd.write(&dir.join("facets.pvd"))?;
+/// pvd.write(&dir.join("fibers.pvd")).unwrap();
 /// ```
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PvdCollection {

@@ -2,7 +2,8 @@
 //! second moments of all cells add up to those of the box, exactly; mass matrices are
 //! symmetric positive definite.
 
-mod common;
+mod tessellation_common;
+use tessellation_common as common;
 
 use ldpmf_geometry::cell::{CellError, cell_properties, node_masses};
 use ldpmf_geometry::tessellation::{TessellationOptions, tessellate, tet_volumes};
@@ -13,7 +14,7 @@ fn check_box(seed: u64, jitter: f64) {
     let mesh = common::box_mesh([5, 4, 6], 10.0, jitter, (3.0, 6.0), seed);
     let o = TessellationOptions::from_diameters(&mesh.diameters).unwrap();
     let facets = tessellate(&mesh.nodes, &mesh.diameters, &mesh.tets, &o).unwrap();
-    let cells = cell_properties(&mesh.nodes, &facets).unwrap();
+    let cells = cell_properties(&mesh.nodes, &mesh.tets, &facets).unwrap();
     let [a, b, c] = mesh.size;
     let volume = a * b * c;
     let tets: f64 = tet_volumes(&mesh.nodes, &mesh.tets).unwrap().iter().sum();
@@ -67,8 +68,8 @@ fn cell_mass_matrix_symmetric_positive_definite() {
     let o = TessellationOptions::from_diameters(&mesh.diameters).unwrap();
     let facets = tessellate(&mesh.nodes, &mesh.diameters, &mesh.tets, &o).unwrap();
     let rho = 2.4e-9;
-    let masses = node_masses(&mesh.nodes, &facets, rho).unwrap();
-    let cells = cell_properties(&mesh.nodes, &facets).unwrap();
+    let masses = node_masses(&mesh.nodes, &mesh.tets, &facets, rho).unwrap();
+    let cells = cell_properties(&mesh.nodes, &mesh.tets, &facets).unwrap();
     for (m, c) in masses.iter().zip(&cells) {
         let mm = m.mass_matrix();
         assert!((mm - mm.transpose()).norm() <= 1e-15 * mm.norm());
@@ -83,12 +84,12 @@ fn cell_mass_matrix_symmetric_positive_definite() {
         assert!(jc.symmetric_eigenvalues().min() > 0.0);
     }
     assert!(matches!(
-        node_masses(&mesh.nodes, &facets, 0.0),
+        node_masses(&mesh.nodes, &mesh.tets, &facets, 0.0),
         Err(CellError::BadDensity { .. })
     ));
     assert!(matches!(
-        cell_properties(&mesh.nodes[..5], &facets),
-        Err(CellError::NodeIndex { .. })
+        cell_properties(&mesh.nodes[..5], &mesh.tets, &facets),
+        Err(CellError::TetNodeIndex { .. })
     ));
 }
 
@@ -99,8 +100,36 @@ proptest! {
         let mesh = common::box_mesh([3, 2, 2], 10.0, jitter, (2.0, 6.0), seed);
         let o = TessellationOptions::from_diameters(&mesh.diameters).unwrap();
         let facets = tessellate(&mesh.nodes, &mesh.diameters, &mesh.tets, &o).unwrap();
-        let cells = cell_properties(&mesh.nodes, &facets).unwrap();
+        let cells = cell_properties(&mesh.nodes, &mesh.tets, &facets).unwrap();
         let v: f64 = cells.iter().map(|c| c.volume).sum();
         prop_assert!((v - 12000.0).abs() < 1e-12 * 12000.0, "{}", v);
     }
+}
+
+/// Tet 1899 of the cross-code TPB mesh (`tpb/mesh/LDPMgeo000`, BSD-3), at the notch tip: four
+/// surface nodes whose fictitious diameter (1.1 d0 = 6.6 mm) exceeds the edges, so the
+/// Workbench construction folds. The oriented cells still add up to the tet volume.
+#[test]
+fn cell_volumes_partition_folded_tet_tpb_notch_tip() {
+    use ldpmf_geometry::tessellation::signed_tet_volume;
+    use nalgebra::Point3;
+    let x = vec![
+        Point3::new(48.75, 100.0, 102.165062),
+        Point3::new(45.26002502, 100.0, 102.7366257),
+        Point3::new(47.5, 100.0, 100.0),
+        Point3::new(50.0, 98.03968048, 102.5),
+    ];
+    let tets = [[0, 1, 2, 3]];
+    let o = TessellationOptions::new(6.0).unwrap();
+    let facets = tessellate(&x, &[0.0; 4], &tets, &o).unwrap();
+    let unsigned: f64 = facets.iter().map(|f| f.sub_volume).sum();
+    let v = signed_tet_volume(&x[0], &x[1], &x[2], &x[3]).abs();
+    assert!(
+        unsigned / v > 1.09,
+        "the construction folds here: {}",
+        unsigned / v
+    );
+    let cells = cell_properties(&x, &tets, &facets).unwrap();
+    let sum: f64 = cells.iter().map(|c| c.volume).sum();
+    assert!((sum - v).abs() <= 1e-12 * v, "{sum} vs {v}");
 }

@@ -258,9 +258,9 @@ fn fiber_through_a_shared_edge_is_counted_once() {
         );
     }
     let crossings = find_crossings(&facets, &fibers);
-    for k in 0..fibers.len() {
+    for (k, fiber) in fibers.iter().enumerate() {
         let n = crossings.iter().filter(|c| c.fiber == k).count();
-        assert_eq!(n, 1, "fiber {k} {:?} crossed {n} facets", fibers[k]);
+        assert_eq!(n, 1, "fiber {k} {fiber:?} crossed {n} facets");
     }
     // Lying in the plane: no crossing. Ending on the plane from the -n side: one crossing with
     // L_s = 0 (an end on the plane counts as the +n side).

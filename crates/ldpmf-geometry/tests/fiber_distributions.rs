@@ -93,11 +93,13 @@ fn isotropic_direction_sampler_is_uniform_on_the_sphere() {
         .collect();
     let (hz, hphi) = orientation_histograms(dirs.iter().copied());
     let (cz, cphi) = (chi_square(&hz), chi_square(&hphi));
+    eprintln!("sampler: chi-square (19 dof) cos(theta) {cz:.2}, phi {cphi:.2}");
     assert!(cz < CHI2_19_0_001, "chi-square on cos(theta): {cz}");
     assert!(cphi < CHI2_19_0_001, "chi-square on phi: {cphi}");
     // E|cos theta| = 1/2, standard deviation of |cos| is 1/sqrt(12).
     let mean_abs = dirs.iter().map(|d| d.z.abs()).sum::<f64>() / n as f64;
     let sigma = (1.0 / 12.0f64).sqrt() / (n as f64).sqrt();
+    eprintln!("sampler: mean |cos theta| = {mean_abs:.5} (sigma {sigma:.5})");
     assert!(
         (mean_abs - 0.5).abs() < 4.0 * sigma,
         "mean |cos theta| = {mean_abs}"
@@ -116,6 +118,10 @@ fn isotropic_fibers_in_a_large_prism_are_uniform_and_inside() {
     assert_eq!(fibers.len(), spec.count(prism.volume()));
     let (hz, hphi) = orientation_histograms(fibers.iter().map(|f| f.direction));
     let (cz, cphi) = (chi_square(&hz), chi_square(&hphi));
+    eprintln!(
+        "{} placed fibers: chi-square (19 dof) cos(theta) {cz:.2}, phi {cphi:.2}",
+        fibers.len()
+    );
     assert!(cz < CHI2_19_0_001, "chi-square on cos(theta): {cz}");
     assert!(cphi < CHI2_19_0_001, "chi-square on phi: {cphi}");
     for f in &fibers {
@@ -130,6 +136,7 @@ fn isotropic_fibers_in_a_large_prism_are_uniform_and_inside() {
     // Positions near the walls are slightly depleted by rejection (1/50 of the side): a
     // weaker check than for orientations.
     let cx = chi_square(&hx);
+    eprintln!("placed fibers: chi-square (19 dof) of midpoint x {cx:.2}");
     assert!(cx < 2.0 * CHI2_19_0_001, "chi-square on x: {cx}");
 }
 
@@ -299,9 +306,11 @@ fn preferred_orientation_concentrates_along_the_axis() {
     };
     // E[(axis . d)^2] of the Dimroth-Watson law (numerical integral, see orientation.rs):
     // kappa = 10: 0.8927, kappa = -10: 0.0500, kappa = 0: 1/3.
-    assert!((moment(10.0) - 0.8927).abs() < 0.01);
-    assert!((moment(-10.0) - 0.0500).abs() < 0.01);
-    assert!((moment(0.0) - 1.0 / 3.0).abs() < 0.01);
+    let (m10, mm10, m0) = (moment(10.0), moment(-10.0), moment(0.0));
+    eprintln!("Watson E[(axis.d)^2]: kappa 10 {m10:.4}, -10 {mm10:.4}, 0 {m0:.4}");
+    assert!((m10 - 0.8927).abs() < 0.01);
+    assert!((mm10 - 0.0500).abs() < 0.01);
+    assert!((m0 - 1.0 / 3.0).abs() < 0.01);
 }
 
 #[test]
@@ -322,6 +331,7 @@ fn settling_profile_sets_the_depth_density() {
     let f = generate_fibers(&spec, &prism, &mut rng(4)).unwrap();
     let lower = f.iter().filter(|f| f.midpoint().z < 150.0).count() as f64 / f.len() as f64;
     let sigma = (0.625f64 * 0.375 / f.len() as f64).sqrt();
+    eprintln!("settling: lower-half share {lower:.4} (expected 0.625, sigma {sigma:.4})");
     assert!(
         (lower - 0.625).abs() < 4.0 * sigma,
         "lower-half share {lower}"
@@ -361,6 +371,7 @@ fn clustered_fibers_gather_about_their_centres() {
     }
     // E|x - c|^2 = 3 spread^2 for the isotropic normal offset.
     let mean_sq = sum_sq / f.len() as f64;
+    eprintln!("clustered: mean squared offset {mean_sq:.1} mm^2 (expected 675), share {near1}");
     assert!((mean_sq / (3.0 * 225.0) - 1.0).abs() < 0.05, "{mean_sq}");
     let share = near1 as f64 / f.len() as f64;
     assert!((share - 0.5).abs() < 0.03, "{share}");

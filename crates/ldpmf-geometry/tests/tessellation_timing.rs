@@ -2,7 +2,8 @@
 //! cross-code benchmark at `/work/shared/benchmarks/ldpm-crosscode` or `$LDPM_CROSSCODE`).
 //! Run: `cargo test --release -p ldpmf-geometry --test tessellation_timing -- --ignored --nocapture`.
 
-mod common;
+mod tessellation_common;
+use tessellation_common as common;
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -2,7 +2,8 @@
 //! degenerate input, the surface-node rule, frames from a file, thread independence, and the
 //! overlap of sub-tetrahedra when particle spheres are larger than the edges.
 
-mod common;
+mod tessellation_common;
+use tessellation_common as common;
 
 use ldpmf_geometry::tessellation::{
     Facet, TangentialFrame, TessellationError, TessellationOptions, apply_frames,

@@ -56,7 +56,10 @@ fn array(attrs: &[Attribute], name: &str) -> (Vec<f64>, u32) {
     panic!("no array {name}");
 }
 
-fn two_tets() -> (Vec<Point3<f64>>, Vec<f64>, Vec<[usize; 4]>, Vec<Facet>) {
+/// Nodes (mm), diameters (mm), tetrahedra and their facets.
+type Mesh = (Vec<Point3<f64>>, Vec<f64>, Vec<[usize; 4]>, Vec<Facet>);
+
+fn two_tets() -> Mesh {
     let nodes = vec![
         Point3::new(0.0, 0.0, 0.0),
         Point3::new(20.0, 0.0, 0.0),

@@ -244,7 +244,7 @@ impl Ctx {
                 let p = if g(self.cap).0 <= 0.0 {
                     self.cap
                 } else {
-                    solve_increasing(g, 0.0, self.cap, v_tot)?
+                    solve_increasing(g, 0.0, self.cap, self.cap, v_tot)?
                 };
                 Ok((p, [a.hardening_slip(ha, p).0, b.hardening_slip(hb, p).0]))
             }
@@ -267,7 +267,7 @@ impl Ctx {
                 let p = if g(cap).0 <= 0.0 {
                     cap
                 } else {
-                    solve_increasing(g, 0.0, cap, v_tot)?
+                    solve_increasing(g, 0.0, cap, 0.0, v_tot)?
                 };
                 v[k] = sk.softening_slip(p).0;
                 v[o] = so.hardening_slip(ho, p).0;
@@ -308,6 +308,21 @@ impl Ctx {
             total_slip: v_tot,
             h: self.kappa * pfn - s,
         })
+    }
+
+    /// Upper end of the spalling bracket from a trial `t` with h > 0: the fixed-point
+    /// iterate s + h(s) = kappa P_fN(s) when h is negative there (it is whenever the
+    /// spalling demand decreases with s, the usual case), else the trial at `fallback`.
+    #[inline]
+    fn upper_bracket(&self, case: Case, t: &Trial, fallback: f64) -> Result<Trial, FiberError> {
+        let s1 = t.s + t.h;
+        if s1 < fallback {
+            let t1 = self.trial(case, s1)?;
+            if t1.h < 0.0 {
+                return Ok(t1);
+            }
+        }
+        self.trial(case, fallback)
     }
 
     /// Root of h on [a, b] with h(a) > 0 > h(b): Illinois iteration. Returns the trial at
@@ -363,17 +378,19 @@ impl Ctx {
     }
 }
 
-/// Safeguarded Newton for an increasing g on [lo, hi] with g(lo) <= 0 <= g(hi).
-/// `scale` (mm) sets the residual tolerance.
+/// Safeguarded Newton for an increasing g on [lo, hi] with g(lo) <= 0 <= g(hi), started at
+/// `x0` (the end from which Newton converges monotonically: `hi` for the convex hardening
+/// equation, `lo` for the concave pullout one). `scale` (mm) sets the residual tolerance.
 #[inline]
 fn solve_increasing<G: Fn(f64) -> (f64, f64)>(
     g: G,
     mut lo: f64,
     mut hi: f64,
+    x0: f64,
     scale: f64,
 ) -> Result<f64, (u32, f64)> {
     let ftol = 1e-14 * scale;
-    let mut x = 0.5 * (lo + hi);
+    let mut x = x0;
     let mut last = f64::INFINITY;
     for _ in 0..MAX_ITER {
         let (f, df) = g(x);
@@ -500,7 +517,7 @@ pub fn update_crossing(
                 solution = Some((Case::Hardening, t));
             }
         } else {
-            let tb = ctx.trial(Case::Hardening, s_up.max(lo * 1.01 + 1e-12))?;
+            let tb = ctx.upper_bracket(Case::Hardening, &t, s_up.max(lo * 1.01 + 1e-12))?;
             let (root, converged) = if tb.h < 0.0 {
                 ctx.spalling_root(Case::Hardening, t, tb)?
             } else {
@@ -548,7 +565,7 @@ pub fn update_crossing(
             solution = Some((case, t));
         } else {
             let hi = s_star.map_or(s_up, |ss| ss.min(s_up.max(s_hist)));
-            let tb = ctx.trial(case, hi)?;
+            let tb = ctx.upper_bracket(case, &t, hi)?;
             if tb.h >= 0.0 {
                 solution = Some((case, tb));
             } else {

@@ -41,9 +41,18 @@ impl FacetConstants {
             )
         };
         // r = sigma_s / (sqrt(alpha) sigma_t,facet), sigma_s = r_st sigma_t (unscaled).
-        let scale = if params.is_elastic() { 1.0 } else { params.sigma_t / sigma_t };
+        let scale = if params.is_elastic() {
+            1.0
+        } else {
+            params.sigma_t / sigma_t
+        };
         let r = params.r_st * scale / params.alpha.sqrt();
-        Self { length_mm: l, sigma_t, h_t, inv_ratio_sq: 1.0 / (r * r) }
+        Self {
+            length_mm: l,
+            sigma_t,
+            h_t,
+            inv_ratio_sq: 1.0 / (r * r),
+        }
     }
 
     /// Edge length l, mm.

@@ -85,7 +85,13 @@ fn update_single(
             old.l + e_t * d_eps.l,
         );
         return FacetUpdate {
-            state: FacetState { strain, stress, eps_n_max, eps_t_max, ..*state },
+            state: FacetState {
+                strain,
+                stress,
+                eps_n_max,
+                eps_t_max,
+                ..*state
+            },
             dissipation: 0.0,
         };
     }
@@ -96,8 +102,16 @@ fn update_single(
     let chi_max2 = eps_n_max * eps_n_max + alpha * eps_t_max * eps_t_max;
     let (stress, inv_e_n) = if tension {
         let chi_old = state.strain.effective(alpha);
-        let stress =
-            tension_shear(params, c, &old, &strain, chi_old, chi_max2.sqrt(), inv_e0, inv_alpha);
+        let stress = tension_shear(
+            params,
+            c,
+            &old,
+            &strain,
+            chi_old,
+            chi_max2.sqrt(),
+            inv_e0,
+            inv_alpha,
+        );
         (stress, inv_e0)
     } else {
         compression_friction(params, &old, &strain, d_eps, eps_v, chi_max2, inv_e0)
@@ -255,7 +269,11 @@ pub fn compressive_boundary(params: &MatrixParams, eps_n: f64, eps_v: f64) -> f6
     let eps_c0 = sigma_c0 / e0;
     let eps_c1 = params.kappa_c0 * eps_c0;
     let eps_v0 = params.kappa_c3 * eps_c0;
-    let r_dv = if eps_v < 0.0 { -eps_d.abs() / (eps_v - eps_v0) } else { eps_d.abs() / eps_v0 };
+    let r_dv = if eps_v < 0.0 {
+        -eps_d.abs() / (eps_v - eps_v0)
+    } else {
+        eps_d.abs() / eps_v0
+    };
     let h_c0 = params.h_c0_ratio * e0;
     let h_c1 = params.h_c1_ratio * e0;
     let h_c = (h_c0 - h_c1) / (1.0 + params.kappa_c2 * (r_dv - params.kappa_c1).max(0.0)) + h_c1;

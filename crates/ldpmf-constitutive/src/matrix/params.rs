@@ -93,7 +93,12 @@ fn check(
     if ok {
         Ok(())
     } else {
-        Err(MatrixParamsError::InvalidValue { field, value, requirement, fix })
+        Err(MatrixParamsError::InvalidValue {
+            field,
+            value,
+            requirement,
+            fix,
+        })
     }
 }
 
@@ -178,10 +183,17 @@ impl MatrixParams {
             "must satisfy 0 < alpha <= 1 (alpha = (1 - 4 nu)/(1 + nu))",
             "use alpha = E_T/E_0 between 0 and 1, typically 0.2 to 0.3 (paper Table 3: 0.25)",
         )?;
-        let inf_rule = "may be inf only together with sigma_c0 = inf and sigma_t = inf (elastic mode)";
+        let inf_rule =
+            "may be inf only together with sigma_c0 = inf and sigma_t = inf (elastic mode)";
         let inf_fix = "set both sigma_t and sigma_c0 to inf for an elastic facet, or both finite";
         if !(elastic || self.sigma_t.is_finite()) {
-            check("sigma_t", self.sigma_t, self.sigma_t.is_nan(), inf_rule, inf_fix)?;
+            check(
+                "sigma_t",
+                self.sigma_t,
+                self.sigma_t.is_nan(),
+                inf_rule,
+                inf_fix,
+            )?;
         }
         check(
             "sigma_t",
@@ -213,7 +225,13 @@ impl MatrixParams {
             "give the softening exponent, e.g. 0.2 (paper Table 3)",
         )?;
         if !(elastic || self.sigma_c0.is_finite()) {
-            check("sigma_c0", self.sigma_c0, self.sigma_c0.is_nan(), inf_rule, inf_fix)?;
+            check(
+                "sigma_c0",
+                self.sigma_c0,
+                self.sigma_c0.is_nan(),
+                inf_rule,
+                inf_fix,
+            )?;
         }
         check(
             "sigma_c0",
@@ -326,8 +344,10 @@ impl MatrixParams {
 
     /// Reads, parses and validates a RON parameter file; every error names the file.
     pub fn from_ron_file(path: &Path) -> Result<Self, MatrixParamsError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| MatrixParamsError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| MatrixParamsError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let params = parse(&text, &path.display().to_string())?;
         params.validate().map_err(|e| MatrixParamsError::InFile {
             path: path.to_path_buf(),

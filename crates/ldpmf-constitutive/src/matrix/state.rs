@@ -20,7 +20,11 @@ pub struct FacetStrain {
 
 impl FacetStrain {
     /// The zero strain.
-    pub const ZERO: Self = Self { n: 0.0, m: 0.0, l: 0.0 };
+    pub const ZERO: Self = Self {
+        n: 0.0,
+        m: 0.0,
+        l: 0.0,
+    };
 
     /// From components.
     #[inline]
@@ -68,7 +72,11 @@ pub struct FacetStress {
 
 impl FacetStress {
     /// The zero stress.
-    pub const ZERO: Self = Self { n: 0.0, m: 0.0, l: 0.0 };
+    pub const ZERO: Self = Self {
+        n: 0.0,
+        m: 0.0,
+        l: 0.0,
+    };
 
     /// From components, MPa.
     #[inline]

@@ -268,7 +268,7 @@ pub fn check_specimen(dir: &Path, name: &str) -> Result<SpecimenCheck, Tessellat
     let seconds_pool = start.elapsed().as_secs_f64();
     let identical_across_threads = bit_identical(&single, &facets);
 
-    let cells = cell_properties(&mesh.nodes, &facets)?;
+    let cells = cell_properties(&mesh.nodes, &mesh.tets, &facets)?;
     let cell_volume: f64 = cells.iter().map(|c| c.volume).sum();
     let tet_vol = tet_volumes(&mesh.nodes, &mesh.tets)?;
     let tet_volume: f64 = tet_vol.iter().sum();
@@ -375,7 +375,7 @@ pub fn compare_mass_matrix(
     }
     let options = TessellationOptions::from_diameters(&mesh.diameters)?;
     let facets = tessellate(&mesh.nodes, &mesh.diameters, &mesh.tets, &options)?;
-    let masses = node_masses(&mesh.nodes, &facets, rho)?;
+    let masses = node_masses(&mesh.nodes, &mesh.tets, &facets, rho)?;
     // kind of entry (r, c) within a node block: 0 mass, 1 static moment, 2 inertia.
     let kind = |r: usize, c: usize| match (r < 3, c < 3) {
         (true, true) => 0,

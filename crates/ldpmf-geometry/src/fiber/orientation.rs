@@ -10,6 +10,7 @@ use super::FiberError;
 /// How fiber directions are drawn. Fibers are undirected: d and -d are the same fiber, so the
 /// laws are axial (symmetric under d -> -d).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum Orientation {
     /// Uniform on the unit sphere: cos(theta) uniform in [-1, 1], phi uniform in [0, 2 pi)
     /// (formulation.md §4.1; a uniform theta would crowd the poles).
