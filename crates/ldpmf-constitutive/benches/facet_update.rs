@@ -170,8 +170,8 @@ fn run<M: Measurement>(
     group.bench_function(name, |bench| {
         bench.iter(|| {
             let p = black_box(p);
-            for i in 0..BATCH {
-                out[i] = update(
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = update(
                     p,
                     &b.constants[i],
                     black_box(&b.states[i]),

@@ -119,6 +119,10 @@ fn pure_tension_dissipates_g_t_per_unit_area() {
             }
             let per_area = total * l;
             let rel = (per_area - g_t).abs() / g_t;
+            println!(
+                "{file} l = {l:.1} mm: G_t error {:.4} % ({steps} steps)",
+                100.0 * rel
+            );
             assert!(
                 rel < 0.01,
                 "{file} l = {l} mm: {per_area} N/mm vs G_t {g_t} ({steps} steps)"

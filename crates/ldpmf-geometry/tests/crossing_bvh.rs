@@ -337,3 +337,24 @@ fn crossings_grouped_by_facet() {
     assert_eq!(bvh.len(), facets.len());
     assert_eq!(bvh.find_crossings(&fibers), crossings);
 }
+
+#[test]
+fn empty_inputs_give_no_crossings() {
+    let facets = plane_tiling(0.0, 2.0, 1.0);
+    let fiber = Fiber::new(Point3::new(-1.0, 0.3, 0.6), Point3::new(1.0, 0.3, 0.6)).unwrap();
+    assert!(find_crossings(&[], &[fiber]).is_empty());
+    assert!(find_crossings(&facets, &[]).is_empty());
+    assert!(FacetBvh::new(&[]).is_empty());
+    // A degenerate facet (zero projected area: triangle containing n) is never crossed.
+    let flat = facet(
+        [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+        ],
+        Vector3::y(),
+    );
+    assert!(!ProjectedFacet::new(&flat).valid);
+    let through = Fiber::new(Point3::new(0.2, -1.0, 0.0), Point3::new(0.2, 1.0, 0.0)).unwrap();
+    assert!(find_crossings(&[flat], &[through]).is_empty());
+}

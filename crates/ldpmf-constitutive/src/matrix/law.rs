@@ -171,7 +171,7 @@ fn tension_shear(
     // Same expression as chi_old (FacetStrain::effective): a zero increment must give
     // chi - chi_old = 0 exactly, not a round-off that E0 amplifies.
     let chi = strain.effective(alpha);
-    if !(chi > 0.0) {
+    if chi.is_nan() || chi <= 0.0 {
         // eps_N so small that chi underflows: the facet carries nothing.
         return FacetStress::ZERO;
     }

@@ -587,7 +587,11 @@ fn trace(specimen: &dyn Specimen, p0: &Point3<f64>, p1: &Point3<f64>) -> Trace {
         let s = specimen.signed_distance(&if t >= len { *p1 } else { at(t) });
         if s < 0.0 || s.is_nan() {
             let (mut lo, mut hi) = (t_in, t);
-            while hi - lo > 1e-12 * len {
+            // 64 halvings reach 1e-12 len from any bracket (<= len); the cap guards rounding.
+            for _ in 0..64 {
+                if hi - lo <= 1e-12 * len {
+                    break;
+                }
                 let mid = 0.5 * (lo + hi);
                 if specimen.signed_distance(&at(mid)) >= 0.0 {
                     lo = mid;
