@@ -1,0 +1,130 @@
+//! Facet data of the assembled model in structure-of-arrays form (formulation.md §1.5, §2,
+//! §3): one vector per quantity, indexed by the facet number of the tessellation
+//! (`12 t + k` for facet k of tetrahedron t).
+//!
+//! Geometry and constants never change during a run; the history state exists twice, the
+//! committed state (end of the last accepted step) and the trial state (what the last
+//! [`super::Model::trial_forces`] computed), so that an implicit solver can iterate without
+//! committing. Fiber crossings (formulation.md §4) will add a per-facet crossing list (CSR
+//! offsets into a crossing array) next to these vectors; the sweep in `sweep.rs` is written so
+//! that the facet's traction can take the bridging term at that point.
+
+use ldpmf_constitutive::matrix::{FacetConstants, FacetState, MatrixParams};
+use ldpmf_geometry::tessellation::Facet;
+use nalgebra::Point3;
+
+use crate::kinematics::{FacetFrame, FacetGeometry};
+
+use super::ModelError;
+
+/// Geometry and constants of all facets (fixed during a run).
+#[derive(Debug, Clone)]
+pub struct FacetArrays {
+    /// Node I of every facet (index into the model nodes).
+    pub node_i: Vec<u32>,
+    /// Node J of every facet.
+    pub node_j: Vec<u32>,
+    /// Owning tetrahedron of every facet (its volumetric strain is shared, formulation.md §2).
+    pub tet: Vec<u32>,
+    /// Reference geometry: node positions, centroid, frame, length ℓ (mm), projected area A
+    /// (mm²) (formulation.md §1.5).
+    pub geometry: Vec<FacetGeometry>,
+    /// Facet volume A ℓ, mm³: the weight of the facet's strain energy and dissipation
+    /// (formulation.md §2, internal work).
+    pub volume: Vec<f64>,
+    /// Length-dependent constants of the matrix law (formulation.md §3.2).
+    pub constants: Vec<FacetConstants>,
+}
+
+impl FacetArrays {
+    /// Number of facets.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.node_i.len()
+    }
+
+    /// True when there is no facet.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.node_i.is_empty()
+    }
+
+    /// From the tessellation (`facets` as [`ldpmf_geometry::tessellation::tessellate`] returns
+    /// them) over `nodes` (mm): the mechanics uses the projected facet (normal n along the
+    /// edge, projected area), as the VUEL does.
+    pub fn from_tessellation(
+        nodes: &[Point3<f64>],
+        n_tets: usize,
+        facets: &[Facet],
+        params: &MatrixParams,
+    ) -> Result<Self, ModelError> {
+        let n = facets.len();
+        let mut out = Self {
+            node_i: Vec::with_capacity(n),
+            node_j: Vec::with_capacity(n),
+            tet: Vec::with_capacity(n),
+            geometry: Vec::with_capacity(n),
+            volume: Vec::with_capacity(n),
+            constants: Vec::with_capacity(n),
+        };
+        for (k, f) in facets.iter().enumerate() {
+            if f.i >= nodes.len() || f.j >= nodes.len() || f.tet >= n_tets {
+                return Err(ModelError::FacetIndex {
+                    facet: k,
+                    node_i: f.i,
+                    node_j: f.j,
+                    tet: f.tet,
+                    nodes: nodes.len(),
+                    tets: n_tets,
+                });
+            }
+            if !(f.length > 0.0 && f.projected_area >= 0.0 && f.length.is_finite()) {
+                return Err(ModelError::FacetGeometry {
+                    facet: k,
+                    length: f.length,
+                    area: f.projected_area,
+                });
+            }
+            out.node_i.push(f.i as u32);
+            out.node_j.push(f.j as u32);
+            out.tet.push(f.tet as u32);
+            out.geometry.push(FacetGeometry {
+                x_i: nodes[f.i],
+                x_j: nodes[f.j],
+                centroid: f.centroid,
+                frame: FacetFrame {
+                    n: f.n,
+                    m: f.m,
+                    l: f.l,
+                },
+                length: f.length,
+                area: f.projected_area,
+            });
+            out.volume.push(f.projected_area * f.length);
+            out.constants.push(FacetConstants::new(params, f.length));
+        }
+        Ok(out)
+    }
+}
+
+/// History states of all facets: committed and trial (module doc).
+#[derive(Debug, Clone)]
+pub struct FacetStates {
+    /// State at the end of the last committed step.
+    pub committed: Vec<FacetState>,
+    /// State computed by the last trial sweep (equal to `committed` right after a commit).
+    pub trial: Vec<FacetState>,
+    /// Energy dissipated from the committed to the trial state, per unit facet volume, MPa.
+    pub trial_dissipation: Vec<f64>,
+}
+
+impl FacetStates {
+    /// `n` virgin facets.
+    pub fn new(n: usize) -> Self {
+        Self {
+            committed: vec![FacetState::default(); n],
+            trial: vec![FacetState::default(); n],
+            trial_dissipation: vec![0.0; n],
+        }
+    }
+}
