@@ -10,3 +10,5 @@ pub mod tetrahedron;
 /// Re-export of the linear-algebra crate used in this crate's API (points, vectors, fixed
 /// matrices), so that downstream crates name the same types.
 pub use nalgebra;
+pub mod constraint;
+pub mod model;

@@ -1,0 +1,320 @@
+//! The assembled LDPM model (formulation.md §1.5, §1.6, §2, §3): nodes with six DOFs, facets in
+//! structure-of-arrays form, tetrahedra for the volumetric strain, node masses, and the
+//! internal-force sweep.
+//!
+//! ```text
+//! f_int(q) = Σ_facets A ℓ Bᵀ σ(ε(q), ε_V(q), history)                    (§2 internal work)
+//! ```
+//!
+//! Usage: [`Model::new`] from nodes, tetrahedra and their tessellation plus the matrix
+//! parameters; then either [`Model::internal_forces`] (explicit: computes and commits) or
+//! [`Model::trial_forces`] + [`Model::commit`] (implicit: iterate on trials, commit once).
+//!
+//! Determinism: the sweep is parallel over facets (rayon) and writes each facet's loads on its
+//! two nodes into a per-facet buffer; a second parallel pass sums, for every node, the loads of
+//! its facets in ascending facet order (a CSR node → facet list built once). The result has the
+//! same bits for any number of threads.
+
+pub mod dofs;
+pub mod facets;
+pub mod mass;
+pub mod stiffness;
+pub mod sweep;
+
+use ldpmf_constitutive::matrix::{FacetState, MatrixParams, MatrixParamsError};
+use ldpmf_geometry::cell::{CellError, NodeMass};
+use ldpmf_geometry::tessellation::Facet;
+use nalgebra::Point3;
+
+use crate::kinematics::FacetNodalLoads;
+use crate::tetrahedron::{Tetrahedron, TetrahedronError};
+
+pub use dofs::{DOFS_PER_NODE, Dof, dof_index};
+pub use facets::{FacetArrays, FacetStates};
+
+/// Errors building or running a [`Model`].
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The material parameters are inadmissible.
+    #[error("model material: {0}")]
+    Params(#[from] MatrixParamsError),
+    /// A tetrahedron is degenerate or refers to a missing node.
+    #[error("model tetrahedron {tet}: {source}")]
+    Tetrahedron {
+        /// Index of the tetrahedron.
+        tet: usize,
+        /// What is wrong.
+        source: TetrahedronError,
+    },
+    /// A tetrahedron refers to a node that does not exist.
+    #[error(
+        "model tetrahedron {tet} refers to node {node} but there are {nodes} nodes: fix the tets \
+         file (indices are zero-based)"
+    )]
+    TetNodeIndex {
+        /// Tetrahedron.
+        tet: usize,
+        /// Bad node index.
+        node: usize,
+        /// Number of nodes.
+        nodes: usize,
+    },
+    /// The facet list does not have 12 facets per tetrahedron.
+    #[error(
+        "model: {facets} facets for {tets} tetrahedra; the tessellation must give 12 per tet \
+         (call ldpmf_geometry::tessellation::tessellate on the same tets)"
+    )]
+    FacetCount {
+        /// Facets given.
+        facets: usize,
+        /// Tetrahedra given.
+        tets: usize,
+    },
+    /// A facet refers to a missing node or tetrahedron.
+    #[error(
+        "model facet {facet}: nodes ({node_i}, {node_j}) of {nodes}, tet {tet} of {tets}: the \
+         facets do not belong to these nodes/tets; tessellate the same mesh"
+    )]
+    FacetIndex {
+        /// Facet.
+        facet: usize,
+        /// Node I.
+        node_i: usize,
+        /// Node J.
+        node_j: usize,
+        /// Tetrahedron.
+        tet: usize,
+        /// Number of nodes.
+        nodes: usize,
+        /// Number of tets.
+        tets: usize,
+    },
+    /// A facet has a non-positive length or a negative area.
+    #[error(
+        "model facet {facet}: length {length} mm, projected area {area} mm^2; both must be \
+         finite, the length > 0: fix the mesh (coincident nodes?)"
+    )]
+    FacetGeometry {
+        /// Facet.
+        facet: usize,
+        /// Edge length, mm.
+        length: f64,
+        /// Projected area, mm².
+        area: f64,
+    },
+    /// Cell masses could not be computed.
+    #[error("model masses: {0}")]
+    Cell(#[from] CellError),
+    /// A DOF vector or output buffer has the wrong length.
+    #[error("model: {what} has {got} entries, expected {expected} (one per node)")]
+    Length {
+        /// Which argument.
+        what: &'static str,
+        /// Entries given.
+        got: usize,
+        /// Entries expected.
+        expected: usize,
+    },
+}
+
+/// Node → facet incidence in CSR form: the facets of node `n` are
+/// `entries[offsets[n]..offsets[n + 1]]`, ascending by facet, each with the side of the facet
+/// the node is on.
+#[derive(Debug, Clone)]
+pub struct NodeFacets {
+    /// Start of each node's entries; length nodes + 1.
+    pub offsets: Vec<u32>,
+    /// (facet index, node is J) pairs.
+    pub entries: Vec<NodeFacetEntry>,
+}
+
+/// One entry of [`NodeFacets`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeFacetEntry {
+    /// Facet index.
+    pub facet: u32,
+    /// True when the node is the facet's node J, false for node I.
+    pub is_j: bool,
+}
+
+impl NodeFacets {
+    /// Builds the incidence of `n_nodes` nodes from the facets' node pairs.
+    pub fn new(n_nodes: usize, node_i: &[u32], node_j: &[u32]) -> Self {
+        let mut count = vec![0u32; n_nodes + 1];
+        for (&i, &j) in node_i.iter().zip(node_j) {
+            count[i as usize + 1] += 1;
+            count[j as usize + 1] += 1;
+        }
+        for k in 0..n_nodes {
+            count[k + 1] += count[k];
+        }
+        let offsets = count.clone();
+        let mut fill = count;
+        let mut entries = vec![
+            NodeFacetEntry {
+                facet: 0,
+                is_j: false
+            };
+            2 * node_i.len()
+        ];
+        // Facets visited in ascending order, so every node's list is ascending.
+        for (f, (&i, &j)) in node_i.iter().zip(node_j).enumerate() {
+            for (node, is_j) in [(i, false), (j, true)] {
+                let slot = &mut fill[node as usize];
+                entries[*slot as usize] = NodeFacetEntry {
+                    facet: f as u32,
+                    is_j,
+                };
+                *slot += 1;
+            }
+        }
+        Self { offsets, entries }
+    }
+
+    /// Entries of node `n`.
+    #[inline]
+    pub fn of(&self, n: usize) -> &[NodeFacetEntry] {
+        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
+    }
+}
+
+/// The assembled model (module doc).
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Reference node positions, mm.
+    pub nodes: Vec<Point3<f64>>,
+    /// Tetrahedra (node indices).
+    pub tet_nodes: Vec<[u32; 4]>,
+    /// Tetrahedra in the reference configuration (for ε_V).
+    pub tets: Vec<Tetrahedron>,
+    /// Facet geometry and constants.
+    pub facets: FacetArrays,
+    /// Facet history states (committed and trial).
+    pub states: FacetStates,
+    /// Matrix material of all facets (formulation.md §3).
+    pub params: MatrixParams,
+    /// Mass properties of every node's cell (formulation.md §1.6), density `params.density`.
+    pub masses: Vec<NodeMass>,
+    /// Node → facet incidence for the deterministic gather.
+    pub node_facets: NodeFacets,
+    /// Work buffers of the sweep (owned, so that a step allocates nothing).
+    pub(crate) buffers: SweepBuffers,
+}
+
+/// Buffers owned by the model and reused by every sweep.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SweepBuffers {
+    /// Volumetric strain of every tetrahedron at the trial displacement.
+    pub eps_v: Vec<f64>,
+    /// Loads of every facet on its two nodes.
+    pub facet_loads: Vec<FacetNodalLoads>,
+}
+
+impl Model {
+    /// Assembles the model from `nodes` (mm), `tets` and their tessellation `facets`
+    /// (12 per tet, as `tessellate` returns them) with one matrix material `params`
+    /// (formulation.md §3; density used for the cell masses, §1.6).
+    pub fn new(
+        nodes: &[Point3<f64>],
+        tets: &[[usize; 4]],
+        facets: &[Facet],
+        params: MatrixParams,
+    ) -> Result<Self, ModelError> {
+        params.validate()?;
+        if facets.len() != 12 * tets.len() {
+            return Err(ModelError::FacetCount {
+                facets: facets.len(),
+                tets: tets.len(),
+            });
+        }
+        let mut tet_objs = Vec::with_capacity(tets.len());
+        let mut tet_nodes = Vec::with_capacity(tets.len());
+        for (k, t) in tets.iter().enumerate() {
+            if let Some(&bad) = t.iter().find(|&&q| q >= nodes.len()) {
+                return Err(ModelError::TetNodeIndex {
+                    tet: k,
+                    node: bad,
+                    nodes: nodes.len(),
+                });
+            }
+            let x = t.map(|q| nodes[q]);
+            tet_objs.push(
+                Tetrahedron::new(x).map_err(|source| ModelError::Tetrahedron { tet: k, source })?,
+            );
+            tet_nodes.push(t.map(|q| q as u32));
+        }
+        let arrays = FacetArrays::from_tessellation(nodes, tets.len(), facets, &params)?;
+        let masses = ldpmf_geometry::cell::node_masses(nodes, tets, facets, params.density)?;
+        let node_facets = NodeFacets::new(nodes.len(), &arrays.node_i, &arrays.node_j);
+        let n_f = arrays.len();
+        Ok(Self {
+            nodes: nodes.to_vec(),
+            tet_nodes,
+            tets: tet_objs,
+            states: FacetStates::new(n_f),
+            facets: arrays,
+            params,
+            masses,
+            node_facets,
+            buffers: SweepBuffers {
+                eps_v: vec![0.0; tets.len()],
+                facet_loads: vec![FacetNodalLoads::default(); n_f],
+            },
+        })
+    }
+
+    /// Number of nodes.
+    #[inline]
+    pub fn n_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Number of DOFs, 6 × nodes.
+    #[inline]
+    pub fn n_dofs(&self) -> usize {
+        DOFS_PER_NODE * self.nodes.len()
+    }
+
+    /// Number of facets.
+    #[inline]
+    pub fn n_facets(&self) -> usize {
+        self.facets.len()
+    }
+
+    /// Resets every facet to the virgin state.
+    pub fn reset_states(&mut self) {
+        self.states = FacetStates::new(self.n_facets());
+    }
+
+    /// Committed facet states.
+    #[inline]
+    pub fn committed_states(&self) -> &[FacetState] {
+        &self.states.committed
+    }
+
+    /// Recoverable elastic energy of the committed states, Σ A ℓ (σ_N²/2E_N + σ_T²/2E_T),
+    /// N mm (sequential sum: thread-independent).
+    pub fn elastic_energy(&self) -> f64 {
+        self.states
+            .committed
+            .iter()
+            .zip(&self.facets.volume)
+            .map(|(s, v)| v * s.elastic_energy(&self.params))
+            .sum()
+    }
+
+    /// Dissipated energy of the committed states, Σ A ℓ D_f, N mm (formulation.md §3.5).
+    pub fn dissipated_energy(&self) -> f64 {
+        self.states
+            .committed
+            .iter()
+            .zip(&self.facets.volume)
+            .map(|(s, v)| v * s.dissipated)
+            .sum()
+    }
+
+    /// Volumetric strain of every tetrahedron at the last trial, (V − V0)/(3 V0).
+    pub fn volumetric_strains(&self) -> &[f64] {
+        &self.buffers.eps_v
+    }
+}

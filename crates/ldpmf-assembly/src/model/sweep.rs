@@ -1,0 +1,164 @@
+//! The internal-force sweep (formulation.md §2, §3): volumetric strain per tetrahedron, then
+//! per facet strain → matrix law → loads on its two nodes, then a deterministic gather per node.
+//!
+//! Strains are total: ε = B q from the total DOFs q (reference configuration, as the VUEL with
+//! `LargeDefFlag = .false.`), and the law receives the increment ε − ε_committed. The trial
+//! state therefore depends only on (committed state, q), which is what an implicit solver needs.
+
+use ldpmf_constitutive::matrix::{
+    FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, update,
+};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use crate::kinematics::{FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads};
+
+use super::{Model, ModelError};
+
+/// Facets per rayon task (large enough to amortize scheduling, small enough to balance).
+const FACET_CHUNK: usize = 4096;
+/// Nodes per rayon task in the gather.
+const NODE_CHUNK: usize = 512;
+/// Tetrahedra per rayon task.
+const TET_CHUNK: usize = 2048;
+
+/// One facet of the sweep: total strain from the two nodes' DOFs (formulation.md §2), the
+/// matrix law from the committed state (§3), the facet's loads on its nodes (§2). Pure and
+/// allocation-free. The place where a fiber bridging traction (§4) will be added to the
+/// matrix stress before [`nodal_loads`].
+#[inline]
+pub fn facet_response(
+    params: &MatrixParams,
+    geometry: &FacetGeometry,
+    constants: &FacetConstants,
+    committed: &FacetState,
+    q_i: &NodeDofs,
+    q_j: &NodeDofs,
+    eps_v: f64,
+) -> (FacetUpdate, FacetNodalLoads) {
+    let eps = facet_strain(geometry, q_i, q_j);
+    let d = FacetStrain::new(
+        eps.n - committed.strain.n,
+        eps.m - committed.strain.m,
+        eps.l - committed.strain.l,
+    );
+    let mut up = update(params, constants, committed, d, eps_v);
+    // Store the total strain exactly as the kinematics gives it (no drift of old + Δ).
+    up.state.strain = eps;
+    let loads = nodal_loads(geometry, &up.state.stress);
+    (up, loads)
+}
+
+impl Model {
+    fn check_lengths(&self, u: &[NodeDofs], out: &[NodeLoad]) -> Result<(), ModelError> {
+        let n = self.n_nodes();
+        if u.len() != n {
+            return Err(ModelError::Length {
+                what: "displacement vector",
+                got: u.len(),
+                expected: n,
+            });
+        }
+        if out.len() != n {
+            return Err(ModelError::Length {
+                what: "internal-force output",
+                got: out.len(),
+                expected: n,
+            });
+        }
+        Ok(())
+    }
+
+    /// Internal forces at the total DOFs `u` (mm, rad; one per node) into `out` (N, N mm)
+    /// WITHOUT committing: the trial states are kept until [`Model::commit`] (formulation.md
+    /// §2 internal work, §3 law). Allocation-free; same bits with any thread count.
+    pub fn trial_forces(&mut self, u: &[NodeDofs], out: &mut [NodeLoad]) -> Result<(), ModelError> {
+        self.check_lengths(u, out)?;
+        // 1. Volumetric strain per tetrahedron (finite, as the VUEL; tetrahedron.rs).
+        let tets = &self.tets;
+        let tet_nodes = &self.tet_nodes;
+        self.buffers
+            .eps_v
+            .par_iter_mut()
+            .with_min_len(TET_CHUNK)
+            .enumerate()
+            .for_each(|(t, e)| {
+                let nn = tet_nodes[t];
+                let du: [Vector3<f64>; 4] = nn.map(|q| u[q as usize].u);
+                *e = tets[t].volumetric_strain(&du);
+            });
+        // 2. Facets: law + loads into the per-facet buffer.
+        let params = &self.params;
+        let fa = &self.facets;
+        let eps_v = &self.buffers.eps_v;
+        let committed = &self.states.committed;
+        (
+            self.states.trial.par_iter_mut(),
+            self.states.trial_dissipation.par_iter_mut(),
+            self.buffers.facet_loads.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(FACET_CHUNK)
+            .enumerate()
+            .for_each(|(f, (trial, diss, loads))| {
+                let (up, l) = facet_response(
+                    params,
+                    &fa.geometry[f],
+                    &fa.constants[f],
+                    &committed[f],
+                    &u[fa.node_i[f] as usize],
+                    &u[fa.node_j[f] as usize],
+                    eps_v[fa.tet[f] as usize],
+                );
+                *trial = up.state;
+                *diss = up.dissipation;
+                *loads = l;
+            });
+        // 3. Gather per node in ascending facet order (deterministic).
+        let nf = &self.node_facets;
+        let fl = &self.buffers.facet_loads;
+        out.par_iter_mut()
+            .with_min_len(NODE_CHUNK)
+            .enumerate()
+            .for_each(|(n, o)| {
+                let mut acc = NodeLoad::ZERO;
+                for e in nf.of(n) {
+                    let l = &fl[e.facet as usize];
+                    acc += if e.is_j { l.node_j } else { l.node_i };
+                }
+                *o = acc;
+            });
+        Ok(())
+    }
+
+    /// Accepts the last trial: committed states ← trial states.
+    pub fn commit(&mut self) {
+        std::mem::swap(&mut self.states.committed, &mut self.states.trial);
+        // Keep `trial` equal to `committed` so that a commit without a new trial is harmless.
+        self.states.trial.copy_from_slice(&self.states.committed);
+    }
+
+    /// Energy dissipated by the last trial relative to the committed state, Σ A ℓ ΔD, N mm
+    /// (sequential sum: thread-independent).
+    pub fn trial_dissipation(&self) -> f64 {
+        self.states
+            .trial_dissipation
+            .iter()
+            .zip(&self.facets.volume)
+            .map(|(d, v)| d * v)
+            .sum()
+    }
+
+    /// Internal forces at `u` and commit (the explicit solver's call): [`Model::trial_forces`]
+    /// then [`Model::commit`].
+    pub fn internal_forces(&mut self, u: &[NodeDofs], out: &mut [NodeLoad]) -> Result<(), ModelError> {
+        self.trial_forces(u, out)?;
+        self.commit_fast();
+        Ok(())
+    }
+
+    /// Commit without restoring `trial` (the next sweep overwrites every trial state anyway).
+    fn commit_fast(&mut self) {
+        std::mem::swap(&mut self.states.committed, &mut self.states.trial);
+    }
+}
