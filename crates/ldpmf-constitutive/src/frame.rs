@@ -17,7 +17,11 @@ pub struct FacetVector {
 
 impl FacetVector {
     /// The zero vector.
-    pub const ZERO: Self = Self { n: 0.0, m: 0.0, l: 0.0 };
+    pub const ZERO: Self = Self {
+        n: 0.0,
+        m: 0.0,
+        l: 0.0,
+    };
 
     /// From components.
     pub const fn new(n: f64, m: f64, l: f64) -> Self {
