@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 
 mod bench_geometry;
+mod verify_crosscode;
 mod verify_pullout;
 mod verify_single_tet;
 mod verify_tessellation;
@@ -39,6 +40,8 @@ enum Verify {
     Tessellation(verify_tessellation::Args),
     /// Single-fiber pullout figures of the paper (Fig. 9 and text).
     Pullout(verify_pullout::Args),
+    /// Specimen tests of the LDPM cross-code benchmark against every peer.
+    Crosscode(verify_crosscode::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -48,6 +51,7 @@ fn main() -> std::process::ExitCode {
             Verify::SingleTet(a) => verify_single_tet::run(a),
             Verify::Tessellation(a) => verify_tessellation::run(a),
             Verify::Pullout(a) => verify_pullout::run(a),
+            Verify::Crosscode(a) => verify_crosscode::run(a),
         },
         Command::BenchGeometry(a) => bench_geometry::run(a),
     };

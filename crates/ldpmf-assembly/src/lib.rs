@@ -4,6 +4,7 @@
 //! kinematics of the facets (strains from the 6 DOFs of the two nodes), the facet's force and
 //! moment on both nodes, the volumetric strain of each tetrahedron (formulation.md §2).
 
+pub mod fe;
 pub mod kinematics;
 pub mod tetrahedron;
 
@@ -12,3 +13,5 @@ pub mod tetrahedron;
 pub use nalgebra;
 pub mod constraint;
 pub mod model;
+/// Re-export of the sparse linear-algebra crate of the stiffness API.
+pub use faer;

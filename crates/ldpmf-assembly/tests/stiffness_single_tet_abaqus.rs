@@ -8,26 +8,11 @@ use std::path::{Path, PathBuf};
 
 use ldpmf_assembly::kinematics::{BMatrix, FacetFrame, FacetGeometry};
 use ldpmf_assembly::nalgebra::DMatrix;
+use ldpmf_geometry::tessellation::{FACET_NODE_I, FACET_NODE_J};
 use ldpmf_geometry::workbench::WorkbenchMesh;
 
 const E0_MPA: f64 = 30000.0;
 const ALPHA: f64 = 0.2;
-/// Node pairs of the Workbench facet order (formulation.md §1.5).
-const PAIRS: [(usize, usize); 12] = [
-    (0, 1),
-    (0, 1),
-    (0, 2),
-    (0, 2),
-    (0, 3),
-    (0, 3),
-    (1, 2),
-    (1, 2),
-    (1, 3),
-    (1, 3),
-    (2, 3),
-    (2, 3),
-];
-
 fn data(shape: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../data/single-tet")
@@ -39,7 +24,10 @@ fn our_stiffness(shape: &str) -> DMatrix<f64> {
     let tet = mesh.tets[0];
     let facets = mesh.facets.as_ref().expect("facet file");
     let mut k = DMatrix::<f64>::zeros(24, 24);
-    for (row, &(a, b)) in facets.iter().zip(PAIRS.iter()) {
+    for (row, (&a, &b)) in facets
+        .iter()
+        .zip(FACET_NODE_I.iter().zip(FACET_NODE_J.iter()))
+    {
         let (x_i, x_j) = (mesh.nodes[tet[a]], mesh.nodes[tet[b]]);
         let g = FacetGeometry {
             x_i,

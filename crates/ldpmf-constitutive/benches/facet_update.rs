@@ -205,7 +205,7 @@ fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
         )
     });
     run(c, group, "tension_normal_softening", &p, &t);
-    // Tension, mixed mode (random shear), softening: exercises atan2 and powf of H_0(omega).
+    // Tension, mixed mode (random shear), softening: exercises asin and powf of H_0(omega).
     let m = batch(&p, 200, |r| {
         let (a, b) = (r.next() - 0.5, r.next() - 0.5);
         (

@@ -3,9 +3,9 @@
 //!
 //! Assembly: the sparse stiffness and consistent mass (faer, 3 n × 3 n, node-major DOFs) from
 //! element triplets; the internal forces K u element by element in two parallel passes (rayon):
-//! (1) each element's V σ into a [`FeWorkspace`], (2) each node gathers V σ ∇N_a from its
-//! elements in a fixed order. No allocation per call, and the sums do not depend on the
-//! number of threads (same bits with 1 or 2 threads).
+//! (1) each element's four nodal forces V σ ∇N_a into a [`FeWorkspace`], (2) each node sums
+//! those of its elements in a fixed (increasing element) order. No allocation per call, and
+//! the sums do not depend on the number of threads (same bits with 1 or 2 threads).
 
 use super::tet4::{SymmetricTensor, Tet4};
 use super::{ElasticMaterial, FeError};
@@ -30,11 +30,18 @@ struct Incidence {
     local: u8,
 }
 
-/// Scratch memory of [`FeMesh::internal_forces`]: V σ of every element.
+/// Lamé constants of a material, precomputed for the force sweep (MPa).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lame {
+    lambda: f64,
+    two_mu: f64,
+}
+
+/// Scratch memory of [`FeMesh::internal_forces`]: the four nodal forces of every element.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeWorkspace {
-    /// V σ per element, N mm.
-    volume_stress: Vec<SymmetricTensor>,
+    /// f_a = V σ ∇N_a per element, N.
+    element_forces: Vec<[Vector3<f64>; 4]>,
 }
 
 /// An elastic FE block (mm, t, MPa).
@@ -43,6 +50,8 @@ pub struct FeMesh {
     nodes: Vec<Point3<f64>>,
     elements: Vec<FeElement>,
     materials: Vec<ElasticMaterial>,
+    /// Lamé constants per material (same order as `materials`).
+    lame: Vec<Lame>,
     tets: Vec<Tet4>,
     /// CSR over nodes: incidences of node i are `incidences[offsets[i]..offsets[i + 1]]`, in
     /// increasing element order.
@@ -124,10 +133,18 @@ impl FeMesh {
                 fill[n] += 1;
             }
         }
+        let lame = materials
+            .iter()
+            .map(|m| Lame {
+                lambda: m.lame_lambda(),
+                two_mu: 2.0 * m.shear_modulus(),
+            })
+            .collect();
         Ok(Self {
             nodes,
             elements,
             materials,
+            lame,
             tets,
             offsets,
             incidences,
@@ -260,7 +277,7 @@ impl FeMesh {
     /// Scratch memory for [`FeMesh::internal_forces`] (allocate once, reuse every step).
     pub fn workspace(&self) -> FeWorkspace {
         FeWorkspace {
-            volume_stress: vec![SymmetricTensor::ZERO; self.elements.len()],
+            element_forces: vec![[Vector3::zeros(); 4]; self.elements.len()],
         }
     }
 
@@ -275,26 +292,30 @@ impl FeMesh {
     ) -> Result<(), FeError> {
         self.check_len("FE displacements", u.len())?;
         self.check_len("FE forces", forces.len())?;
-        if workspace.volume_stress.len() != self.elements.len() {
+        if workspace.element_forces.len() != self.elements.len() {
             return Err(FeError::Length {
                 what: "FE workspace (make it with FeMesh::workspace)",
                 expected: self.elements.len(),
-                got: workspace.volume_stress.len(),
+                got: workspace.element_forces.len(),
                 per: "FE element",
             });
         }
         workspace
-            .volume_stress
+            .element_forces
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
             .enumerate()
-            .for_each(|(e, s)| {
+            .for_each(|(e, out)| {
                 let t = &self.tets[e];
-                *s = t
-                    .stress(self.material_of(e), &self.element_displacements(e, u))
-                    .scaled(t.volume);
+                let c = self.lame[self.elements[e].material];
+                let s = t
+                    .strain(&self.element_displacements(e, u))
+                    .hooke_lame(c.lambda * t.volume, c.two_mu * t.volume);
+                for (o, g) in out.iter_mut().zip(&t.gradients) {
+                    *o = s.mul_vector(g);
+                }
             });
-        let vs = &workspace.volume_stress;
+        let ef = &workspace.element_forces;
         forces
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
@@ -302,8 +323,7 @@ impl FeMesh {
             .for_each(|(i, f)| {
                 let mut acc = Vector3::zeros();
                 for inc in &self.incidences[self.offsets[i]..self.offsets[i + 1]] {
-                    let e = inc.element as usize;
-                    acc += vs[e].mul_vector(&self.tets[e].gradients[inc.local as usize]);
+                    acc += ef[inc.element as usize][inc.local as usize];
                 }
                 *f = acc;
             });
@@ -314,9 +334,7 @@ impl FeMesh {
     pub fn element_stresses(&self, u: &[Vector3<f64>]) -> Result<Vec<SymmetricTensor>, FeError> {
         self.check_len("FE displacements", u.len())?;
         Ok((0..self.elements.len())
-            .map(|e| {
-                self.tets[e].stress(self.material_of(e), &self.element_displacements(e, u))
-            })
+            .map(|e| self.tets[e].stress(self.material_of(e), &self.element_displacements(e, u)))
             .collect())
     }
 
@@ -381,10 +399,11 @@ const KUHN_TETS: [[usize; 4]; 6] = [
 ];
 
 /// A structured tetrahedral mesh of the box [min, max] (mm): `divisions` = (n_x, n_y, n_z)
-/// hexahedral cells, each split into 6 tetrahedra of equal volume (Kuhn split,
-/// [`KUHN_TETS`]), one material. Node (i, j, k) has index i + (n_x + 1)(j + (n_y + 1) k) and
-/// sits at min + (i Δx, j Δy, k Δz). Every face of the box is a plane of element faces, so
-/// LDPM nodes on an interface face can be tied into it (used for the EN 14651 beam ends).
+/// hexahedral cells, each split into 6 tetrahedra of equal volume (Kuhn split along the
+/// main diagonal of every cell), one material. Node (i, j, k) has index
+/// i + (n_x + 1)(j + (n_y + 1) k) and sits at min + (i Δx, j Δy, k Δz). Every face of the
+/// box is a plane of element faces, so LDPM nodes on an interface face can be tied into it
+/// (used for the EN 14651 beam ends).
 pub fn structured_box(
     min: Point3<f64>,
     max: Point3<f64>,
@@ -418,7 +437,11 @@ pub fn structured_box(
     for k in 0..=nz {
         for j in 0..=ny {
             for i in 0..=nx {
-                nodes.push(Point3::new(coord(0, i, nx), coord(1, j, ny), coord(2, k, nz)));
+                nodes.push(Point3::new(
+                    coord(0, i, nx),
+                    coord(1, j, ny),
+                    coord(2, k, nz),
+                ));
             }
         }
     }

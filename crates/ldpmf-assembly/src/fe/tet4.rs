@@ -3,8 +3,9 @@
 //! ch. 6; Hughes, *The Finite Element Method*, §3.7):
 //!
 //! ```text
-//! N_a(x) barycentric, ∇N_a constant;  H = Σ_a u_a ⊗ ∇N_a;  ε = sym H;  θ = ½ curl u = ½ Σ_a ∇N_a × u_a
-//! σ = λ tr(ε) 1 + 2 μ ε;  f_a = V σ ∇N_a;  K_ab = V [λ ∇N_a ∇N_bᵀ + μ ∇N_b ∇N_aᵀ + μ (∇N_a·∇N_b) 1]
+//! N_a(x) barycentric, ∇N_a constant;  H = Σ_a u_a ⊗ ∇N_a;  ε = sym H
+//! θ = ½ curl u = ½ Σ_a ∇N_a × u_a;  σ = λ tr(ε) 1 + 2 μ ε;  f_a = V σ ∇N_a
+//! K_ab = V [λ ∇N_a ∇N_bᵀ + μ ∇N_b ∇N_aᵀ + μ (∇N_a·∇N_b) 1]
 //! M_ab = ρ V (1 + δ_ab) / 20 · 1 (consistent),  m_a = ρ V / 4 (lumped, row sums)
 //! ```
 //!
@@ -97,8 +98,13 @@ impl SymmetricTensor {
     /// Isotropic Hooke's law σ = λ tr(ε) 1 + 2 μ ε (MPa) applied to this strain.
     #[inline]
     pub fn hooke(&self, material: &ElasticMaterial) -> Self {
-        let lambda = material.lame_lambda();
-        let two_mu = 2.0 * material.shear_modulus();
+        self.hooke_lame(material.lame_lambda(), 2.0 * material.shear_modulus())
+    }
+
+    /// Hooke's law with the Lamé constants given: σ = λ tr(ε) 1 + 2μ ε, `lambda` and `two_mu`
+    /// in MPa (the hot loop of [`crate::fe::FeMesh::internal_forces`] precomputes them).
+    #[inline]
+    pub fn hooke_lame(&self, lambda: f64, two_mu: f64) -> Self {
         let p = lambda * self.trace();
         Self {
             xx: p + two_mu * self.xx,

@@ -6,7 +6,9 @@
 //! for small strains; the finite-difference test in `tests/model_stiffness.rs` checks it.
 
 use faer::sparse::{SparseColMat, Triplet};
-use nalgebra::SMatrix;
+use std::collections::HashMap;
+
+use nalgebra::{Matrix6, SMatrix};
 
 use crate::kinematics::BMatrix;
 
@@ -73,22 +75,56 @@ impl Model {
         )
     }
 
+    /// Node-pair 6×6 blocks of K for the given moduli, sorted by (row node, column node);
+    /// each block sums its facets in ascending facet order (deterministic).
+    fn blocks(&self, moduli: impl Iterator<Item = FacetModuli>) -> Vec<((u32, u32), Matrix6<f64>)> {
+        let mut index: HashMap<(u32, u32), usize> = HashMap::new();
+        let mut blocks: Vec<((u32, u32), Matrix6<f64>)> = Vec::new();
+        for (f, md) in moduli.enumerate() {
+            let k = self.facet_stiffness(f, md);
+            let nodes = [self.facets.node_i[f], self.facets.node_j[f]];
+            for a in 0..2 {
+                for b in 0..2 {
+                    let key = (nodes[a], nodes[b]);
+                    let slot = *index.entry(key).or_insert_with(|| {
+                        blocks.push((key, Matrix6::zeros()));
+                        blocks.len() - 1
+                    });
+                    blocks[slot].1 += k.fixed_view::<6, 6>(6 * a, 6 * b);
+                }
+            }
+        }
+        blocks.sort_by_key(|b| b.0);
+        blocks
+    }
+
     fn assemble(
         &self,
         moduli: impl Iterator<Item = FacetModuli>,
+        dof_map: Option<(&[Option<usize>], usize)>,
     ) -> Result<SparseColMat<usize, f64>, StiffnessError> {
-        let n = self.n_dofs();
-        let mut trip = Vec::with_capacity(144 * self.n_facets());
-        for (f, md) in moduli.enumerate() {
-            let k = self.facet_stiffness(f, md);
-            let nodes = [
-                self.facets.node_i[f] as usize,
-                self.facets.node_j[f] as usize,
-            ];
-            for a in 0..12 {
-                let ra = DOFS_PER_NODE * nodes[a / 6] + a % 6;
-                for b in 0..12 {
-                    let cb = DOFS_PER_NODE * nodes[b / 6] + b % 6;
+        let blocks = self.blocks(moduli);
+        let n = dof_map.map_or(self.n_dofs(), |m| m.1);
+        let mut trip = Vec::with_capacity(36 * blocks.len());
+        for ((ni, nj), k) in &blocks {
+            for a in 0..6 {
+                let ra = DOFS_PER_NODE * *ni as usize + a;
+                let ra = match dof_map {
+                    Some((m, _)) => match m[ra] {
+                        Some(r) => r,
+                        None => continue,
+                    },
+                    None => ra,
+                };
+                for b in 0..6 {
+                    let cb = DOFS_PER_NODE * *nj as usize + b;
+                    let cb = match dof_map {
+                        Some((m, _)) => match m[cb] {
+                            Some(c) => c,
+                            None => continue,
+                        },
+                        None => cb,
+                    };
                     trip.push(Triplet::new(ra, cb, k[(a, b)]));
                 }
             }
@@ -96,16 +132,26 @@ impl Model {
         SparseColMat::try_new_from_triplets(n, n, &trip).map_err(StiffnessError::Creation)
     }
 
+    /// Elastic stiffness restricted to the DOFs with `dof_map[6 n + k] = Some(r)` (row/column
+    /// r of the result, `n_reduced` in all); the others are dropped (fixed DOFs).
+    pub fn elastic_stiffness_reduced(
+        &self,
+        dof_map: &[Option<usize>],
+        n_reduced: usize,
+    ) -> Result<SparseColMat<usize, f64>, StiffnessError> {
+        self.assemble(self.elastic_moduli(), Some((dof_map, n_reduced)))
+    }
+
     /// Elastic stiffness K = Σ_f A ℓ Bᵀ diag(E0, αE0, αE0) B (formulation.md §2), sparse,
     /// N/mm, N and N mm units as the DOFs.
     pub fn elastic_stiffness(&self) -> Result<SparseColMat<usize, f64>, StiffnessError> {
-        self.assemble(self.elastic_moduli())
+        self.assemble(self.elastic_moduli(), None)
     }
 
     /// Secant stiffness with [`Model::secant_moduli`] of the committed states.
     pub fn secant_stiffness(&self) -> Result<SparseColMat<usize, f64>, StiffnessError> {
         let m = self.secant_moduli();
-        self.assemble(m.into_iter())
+        self.assemble(m.into_iter(), None)
     }
 
     /// Per DOF, the absolute row sum Σ_f Σ_b |K_f[a, b]| of the elastic facet matrices (an

@@ -11,7 +11,9 @@ use ldpmf_constitutive::matrix::{
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use crate::kinematics::{FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads};
+use crate::kinematics::{
+    FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads,
+};
 
 use super::{Model, ModelError};
 
@@ -151,7 +153,11 @@ impl Model {
 
     /// Internal forces at `u` and commit (the explicit solver's call): [`Model::trial_forces`]
     /// then [`Model::commit`].
-    pub fn internal_forces(&mut self, u: &[NodeDofs], out: &mut [NodeLoad]) -> Result<(), ModelError> {
+    pub fn internal_forces(
+        &mut self,
+        u: &[NodeDofs],
+        out: &mut [NodeLoad],
+    ) -> Result<(), ModelError> {
         self.trial_forces(u, out)?;
         self.commit_fast();
         Ok(())

@@ -7,7 +7,9 @@ use super::params::MatrixParams;
 pub const LENGTH_GUARD: f64 = 0.99;
 
 /// Constants of one facet, computed once from the [`MatrixParams`] and the facet's edge length
-/// l (mm, centre to centre, formulation §1.5). 32 bytes, `Copy`: store one per facet.
+/// l (mm, centre to centre, formulation §1.5). 40 bytes, `Copy`: store one per facet. Build
+/// it from the same [`MatrixParams`] that are passed to [`super::update`] and rebuild it when
+/// E0, alpha, sigma_t, l_t or r_st change.
 ///
 /// For l < 0.99 l_t: sigma_t as given and H_t = 2 E0 / (l_t/l - 1). For l >= 0.99 l_t
 /// (formulation §3.2 guard, as in the VUEL): H_t = 2 E0 / (1/0.99 - 1) and sigma_t scaled by
@@ -24,6 +26,10 @@ pub struct FacetConstants {
     /// 1/r^2 with r = sigma_s / (sqrt(alpha) sigma_t) the strength ratio of the boundary
     /// sigma_0(omega) (formulation §3.2), dimensionless.
     inv_ratio_sq: f64,
+    /// 1/sigma_t of this facet (after the guard scaling), 1/MPa (0 in elastic mode): the
+    /// softening exponent H_0 <chi_max - sigma_0/E0>/sigma_0 multiplies by it instead of
+    /// dividing.
+    inv_sigma_t: f64,
 }
 
 impl FacetConstants {
@@ -52,6 +58,7 @@ impl FacetConstants {
             sigma_t,
             h_t,
             inv_ratio_sq: 1.0 / (r * r),
+            inv_sigma_t: 1.0 / sigma_t,
         }
     }
 
@@ -78,5 +85,11 @@ impl FacetConstants {
     #[inline]
     pub fn inv_ratio_sq(&self) -> f64 {
         self.inv_ratio_sq
+    }
+
+    /// 1/sigma_t of this facet (after the length guard), 1/MPa.
+    #[inline]
+    pub(super) fn inv_sigma_t(&self) -> f64 {
+        self.inv_sigma_t
     }
 }

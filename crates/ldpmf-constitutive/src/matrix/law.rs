@@ -31,25 +31,44 @@ pub fn update(
     d_eps: FacetStrain,
     eps_v: f64,
 ) -> FacetUpdate {
+    let n_new = state.strain.n + d_eps.n;
+    let open_old = state.strain.n > EPS_N_ZERO;
+    let open_new = n_new > EPS_N_ZERO;
+    if open_old != open_new && !params.is_elastic() {
+        return update_crossing(params, c, state, d_eps, eps_v, open_old, open_new);
+    }
+    update_single(params, c, state, d_eps, eps_v, open_new)
+}
+
+/// An increment that crosses eps_N = 0 (rare: a crack closing or opening), kept out of line so
+/// that [`update`] stays small enough to inline into the caller's loop.
+#[cold]
+#[inline(never)]
+fn update_crossing(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    state: &FacetState,
+    d_eps: FacetStrain,
+    eps_v: f64,
+    open_old: bool,
+    open_new: bool,
+) -> FacetUpdate {
     let n_old = state.strain.n;
     let n_new = n_old + d_eps.n;
-    let (open_old, open_new) = (n_old > EPS_N_ZERO, n_new > EPS_N_ZERO);
-    if open_old != open_new && !params.is_elastic() {
-        // Fraction of the increment that brings eps_N to zero.
-        let f = n_old / (n_old - n_new);
-        if f >= 1.0 {
-            // eps_N ends within round-off of zero without crossing it: stay on the old side.
-            return update_single(params, c, state, d_eps, eps_v, open_old);
-        }
-        if f > 0.0 {
-            let first = FacetStrain::new(-n_old, f * d_eps.m, f * d_eps.l);
-            let rest = FacetStrain::new(d_eps.n + n_old, d_eps.m - first.m, d_eps.l - first.l);
-            // The first part ends exactly at eps_N = 0 and stays in the branch it started in.
-            let a = update_single(params, c, state, first, eps_v, open_old);
-            let mut b = update_single(params, c, &a.state, rest, eps_v, open_new);
-            b.dissipation += a.dissipation;
-            return b;
-        }
+    // Fraction of the increment that brings eps_N to zero.
+    let f = n_old / (n_old - n_new);
+    if f >= 1.0 {
+        // eps_N ends within round-off of zero without crossing it: stay on the old side.
+        return update_single(params, c, state, d_eps, eps_v, open_old);
+    }
+    if f > 0.0 {
+        let first = FacetStrain::new(-n_old, f * d_eps.m, f * d_eps.l);
+        let rest = FacetStrain::new(d_eps.n + n_old, d_eps.m - first.m, d_eps.l - first.l);
+        // The first part ends exactly at eps_N = 0 and stays in the branch it started in.
+        let a = update_single(params, c, state, first, eps_v, open_old);
+        let mut b = update_single(params, c, &a.state, rest, eps_v, open_new);
+        b.dissipation += a.dissipation;
+        return b;
     }
     update_single(params, c, state, d_eps, eps_v, open_new)
 }
@@ -59,8 +78,22 @@ pub fn update(
 /// round-off around eps_N = 0 does not switch the facet into the tension branch.
 pub const EPS_N_ZERO: f64 = f64::EPSILON;
 
+/// Running maximum of a norm given its square: max(`max`, sqrt(`norm2`)), taking the square
+/// root only when the maximum can grow. Exact: for `norm2` <= fl(max^2), sqrt(norm2) <=
+/// sqrt(fl(max^2)) = max (a correctly rounded sqrt is monotone and sqrt(fl(x^2)) = x).
+#[inline(always)]
+fn running_max_of_sqrt(max: f64, norm2: f64) -> f64 {
+    if norm2 > max * max {
+        max.max(norm2.sqrt())
+    } else {
+        max
+    }
+}
+
 /// One increment through one branch: tension-shear if `tension`, else compression-friction.
-#[inline]
+/// Out of line on purpose: measured (docs/drafts/matrix.md, Performance) 8-15 % faster on
+/// every bench path than with `#[inline(always)]`.
+#[inline(never)]
 fn update_single(
     params: &MatrixParams,
     c: &FacetConstants,
@@ -71,14 +104,15 @@ fn update_single(
 ) -> FacetUpdate {
     let e0 = params.e0;
     let alpha = params.alpha;
-    let e_t = alpha * e0;
     let old = state.stress;
     let strain = state.strain + d_eps;
-    let eps_t = strain.tangential();
+    // eps_T^2 = eps_M^2 + eps_L^2; eps_T itself only when its maximum grows.
+    let eps_t2 = strain.m * strain.m + strain.l * strain.l;
     let eps_n_max = state.eps_n_max.max(strain.n);
-    let eps_t_max = state.eps_t_max.max(eps_t);
+    let eps_t_max = running_max_of_sqrt(state.eps_t_max, eps_t2);
 
     if params.is_elastic() {
+        let e_t = alpha * e0;
         let stress = FacetStress::new(
             old.n + e0 * d_eps.n,
             old.m + e_t * d_eps.m,
@@ -96,34 +130,19 @@ fn update_single(
         };
     }
 
-    // Reciprocals once, off the critical path (divisions are the slow operations here).
+    // Two divisions per call, off the critical path (caching them in FacetConstants was
+    // measured: no gain, 16 more bytes per facet).
     let inv_e0 = 1.0 / e0;
     let inv_alpha = 1.0 / alpha;
-    let chi_max2 = eps_n_max * eps_n_max + alpha * eps_t_max * eps_t_max;
-    let (stress, inv_e_n) = if tension {
-        let chi_old = state.strain.effective(alpha);
-        let stress = tension_shear(
-            params,
-            c,
-            &old,
-            &strain,
-            chi_old,
-            chi_max2.sqrt(),
-            inv_e0,
-            inv_alpha,
-        );
-        (stress, inv_e0)
+    let (stress, dissipation) = if tension {
+        tension_shear(
+            params, c, state, &strain, d_eps, eps_t2, eps_n_max, eps_t_max, inv_e0, inv_alpha,
+        )
     } else {
-        compression_friction(params, &old, &strain, d_eps, eps_v, chi_max2, inv_e0)
+        compression_friction(
+            params, &old, &strain, d_eps, eps_v, eps_n_max, eps_t_max, inv_e0, inv_alpha,
+        )
     };
-
-    // Inelastic strain increments and the trapezoidal dissipation (formulation §3.5).
-    let inv_e_t = inv_e0 * inv_alpha;
-    let d_in_n = d_eps.n - (stress.n - old.n) * inv_e_n;
-    let d_in_m = d_eps.m - (stress.m - old.m) * inv_e_t;
-    let d_in_l = d_eps.l - (stress.l - old.l) * inv_e_t;
-    let dissipation = 0.5
-        * ((stress.n + old.n) * d_in_n + (stress.m + old.m) * d_in_m + (stress.l + old.l) * d_in_l);
 
     FacetUpdate {
         state: FacetState {
@@ -135,6 +154,23 @@ fn update_single(
         },
         dissipation,
     }
+}
+
+/// Dissipated energy of one increment per unit facet volume, MPa (formulation §3.5): the
+/// trapezoidal work on the inelastic strain increment, 0.5 (sigma + sigma_old) . (d eps -
+/// d sigma / E) with E = (E_N, E_T, E_T) given as reciprocals `inv_e_n`, `inv_e_t` (1/MPa).
+#[inline(always)]
+fn trapezoidal_dissipation(
+    stress: &FacetStress,
+    old: &FacetStress,
+    d_eps: FacetStrain,
+    inv_e_n: f64,
+    inv_e_t: f64,
+) -> f64 {
+    let d_in_n = d_eps.n - (stress.n - old.n) * inv_e_n;
+    let d_in_m = d_eps.m - (stress.m - old.m) * inv_e_t;
+    let d_in_l = d_eps.l - (stress.l - old.l) * inv_e_t;
+    0.5 * ((stress.n + old.n) * d_in_n + (stress.m + old.m) * d_in_m + (stress.l + old.l) * d_in_l)
 }
 
 /// Strength of the tension-shear boundary at coupling angle omega, sigma_0(omega), MPa
@@ -152,71 +188,122 @@ pub fn tensile_strength_at(c: &FacetConstants, sin_w: f64, cos2_w: f64) -> f64 {
 }
 
 /// Tension-shear branch, eps_N > 0 (formulation §3.2). Returns the new stresses.
-#[inline]
+///
+/// Division- and root-lean form of §3.2 (same equations): with chi = sqrt(eps_N^2 + alpha
+/// eps_T^2) and G = eps_N + sqrt(eps_N^2 + 4 c alpha eps_T^2), c = alpha/r^2,
+/// sigma_0 = 2 sigma_t chi / G and 1/sigma_0 = G / (2 sigma_t chi) (this is
+/// [`tensile_strength_at`] multiplied through by chi). omega = atan(eps_N/(sqrt(alpha) eps_T))
+/// is taken as asin(sin w) for omega <= pi/4 and pi/2 - asin(cos w) above, sin w = eps_N/chi,
+/// cos w = sqrt(alpha) eps_T/chi (exact identities; each asin argument is <= 1/sqrt(2), where
+/// asin is well conditioned).
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn tension_shear(
     params: &MatrixParams,
     c: &FacetConstants,
-    old: &FacetStress,
+    state: &FacetState,
     strain: &FacetStrain,
-    chi_old: f64,
-    chi_max: f64,
+    d_eps: FacetStrain,
+    eps_t2: f64,
+    eps_n_max: f64,
+    eps_t_max: f64,
     inv_e0: f64,
     inv_alpha: f64,
-) -> FacetStress {
+) -> (FacetStress, f64) {
     let e0 = params.e0;
     let alpha = params.alpha;
     let eps_n = strain.n;
-    let alpha_eps_t2 = alpha * (strain.m * strain.m + strain.l * strain.l);
+    let alpha_eps_t2 = alpha * eps_t2;
     // Same expression as chi_old (FacetStrain::effective): a zero increment must give
     // chi - chi_old = 0 exactly, not a round-off that E0 amplifies.
-    let chi = strain.effective(alpha);
+    let chi = (eps_n * eps_n + alpha_eps_t2).sqrt();
     if chi.is_nan() || chi <= 0.0 {
         // eps_N so small that chi underflows: the facet carries nothing.
-        return FacetStress::ZERO;
+        let d = trapezoidal_dissipation(
+            &FacetStress::ZERO,
+            &state.stress,
+            d_eps,
+            inv_e0,
+            inv_e0 * inv_alpha,
+        );
+        return (FacetStress::ZERO, d);
     }
     let inv_chi = 1.0 / chi;
-    let sin_w = eps_n * inv_chi;
-    let cos2_w = alpha_eps_t2 * inv_chi * inv_chi;
-    let s0 = tensile_strength_at(c, sin_w, cos2_w);
+    let chi_old = state.strain.effective(alpha);
+    let chi_max = (eps_n_max * eps_n_max + alpha * eps_t_max * eps_t_max).sqrt();
+
+    // Strength sigma_0(omega) and its reciprocal.
+    let (s0, inv_s0) = if alpha_eps_t2 == 0.0 {
+        (c.sigma_t(), c.inv_sigma_t()) // pure tension, sin w = 1
+    } else {
+        let g = eps_n + (eps_n * eps_n + 4.0 * c.inv_ratio_sq() * alpha_eps_t2).sqrt();
+        let s0 = 2.0 * c.sigma_t() * chi / g;
+        (s0, g * inv_chi * (0.5 * c.inv_sigma_t()))
+    };
 
     // Boundary sigma_bt = s0 exp(-H0 <chi_max - s0/E0> / s0).
     let excess = chi_max - s0 * inv_e0;
     let mut bound = if excess <= 0.0 {
         s0
     } else {
-        // 2 omega / pi with omega = atan(eps_N / (sqrt(alpha) eps_T)) in (0, pi/2].
+        // (2 omega / pi)^n_t with omega in (0, pi/2].
         let h_s_alpha = params.r_s * e0 * inv_alpha;
         let weight = if alpha_eps_t2 == 0.0 || params.n_t == 0.0 {
             1.0
         } else {
-            (eps_n.atan2(alpha_eps_t2.sqrt()) * std::f64::consts::FRAC_2_PI).powf(params.n_t)
+            let two_omega_over_pi = if eps_n * eps_n <= alpha_eps_t2 {
+                (eps_n * inv_chi).asin() * std::f64::consts::FRAC_2_PI
+            } else {
+                1.0 - (alpha_eps_t2.sqrt() * inv_chi).asin() * std::f64::consts::FRAC_2_PI
+            };
+            two_omega_over_pi.powf(params.n_t)
         };
         let h0 = h_s_alpha + (c.h_t() - h_s_alpha) * weight;
-        s0 * (-h0 * excess / s0).exp()
+        s0 * (-h0 * excess * inv_s0).exp()
     };
     // Tensile unloading rule (k_t): below k_t (chi_max - sigma_bt/E0) the boundary vanishes.
     if params.k_t > 0.0 && chi <= params.k_t * (chi_max - bound * inv_e0) {
         bound = 0.0;
     }
+    let old = &state.stress;
     let s_t2 = old.m * old.m + old.l * old.l;
-    let sigma_old = (old.n * old.n + s_t2 * inv_alpha).sqrt();
+    let sigma_old2 = old.n * old.n + s_t2 * inv_alpha;
+    let sigma_old = sigma_old2.sqrt();
     let sigma = bound.min((sigma_old + e0 * (chi - chi_old)).max(0.0));
     let f = sigma * inv_chi;
-    FacetStress::new(f * eps_n, alpha * f * strain.m, alpha * f * strain.l)
+    // Dissipation (formulation §3.5) written for sigma = f (eps_N, alpha eps_M, alpha eps_L):
+    // 0.5 (sigma + sigma_old).d eps - (U - U_old) with sigma.d eps = f (eps_N d eps_N +
+    // alpha (eps_M d eps_M + eps_L d eps_L)) and 2 U = sigma^2/E0 (the same trapezoidal
+    // expression as `trapezoidal_dissipation`, regrouped so that only three operations
+    // follow sigma).
+    let a = eps_n * d_eps.n + alpha * (strain.m * d_eps.m + strain.l * d_eps.l);
+    let b = old.n * d_eps.n + old.m * d_eps.m + old.l * d_eps.l + sigma_old2 * inv_e0;
+    let dissipation = 0.5 * ((f * a + b) - sigma * sigma * inv_e0);
+    (
+        FacetStress::new(f * eps_n, alpha * f * strain.m, alpha * f * strain.l),
+        dissipation,
+    )
 }
 
 /// Compression-friction branch, eps_N <= 0 (formulation §3.3). Returns the new stresses and
-/// the reciprocal of the normal modulus used (E0, or E_d after densification).
-#[inline]
+/// the dissipation of the increment (normal modulus E0, or E_d after densification).
+///
+/// Two exact short cuts: sigma_bc >= sigma_c0 (validated parameters: H_c >= 0,
+/// kappa_c0 >= 1), so it is evaluated only when the elastic trial passes -sigma_c0; and the
+/// frictional part of sigma_bs is >= 0 (mu_0 >= mu_inf >= 0), so a shear trial inside the
+/// cohesion needs neither the friction exponential nor its square root.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn compression_friction(
     params: &MatrixParams,
     old: &FacetStress,
     strain: &FacetStrain,
     d_eps: FacetStrain,
     eps_v: f64,
-    chi_max2: f64,
+    eps_n_max: f64,
+    eps_t_max: f64,
     inv_e0: f64,
+    inv_alpha: f64,
 ) -> (FacetStress, f64) {
     let e0 = params.e0;
     let e_t = params.alpha * e0;
@@ -229,13 +316,18 @@ fn compression_friction(
     } else {
         (e0, inv_e0)
     };
-    let sigma_bc = compressive_boundary(params, strain.n, eps_v);
-    let sigma_n = (old.n + e_n * d_eps.n).min(0.0).max(-sigma_bc);
+    let trial_n = old.n + e_n * d_eps.n;
+    let sigma_n = if trial_n < -sigma_c0 {
+        trial_n.max(-compressive_boundary_with(params, inv_e0, strain.n, eps_v))
+    } else {
+        trial_n.min(0.0)
+    };
 
     // Shear: cohesive part (softened with r_s > 0, VUEL) plus friction.
     let sigma_s = params.r_st * params.sigma_t;
     let cohesion = if params.r_s > 0.0 {
-        let excess = (chi_max2 / params.alpha).sqrt() - sigma_s / e_t;
+        let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max * eps_t_max;
+        let excess = (chi_max2 * inv_alpha).sqrt() - sigma_s / e_t;
         if excess < 0.0 {
             sigma_s
         } else {
@@ -244,16 +336,33 @@ fn compression_friction(
     } else {
         sigma_s
     };
-    let bound_t = cohesion + friction_gain(params, sigma_n);
-    let mut sigma_m = old.m + e_t * d_eps.m;
-    let mut sigma_l = old.l + e_t * d_eps.l;
-    let trial = (sigma_m * sigma_m + sigma_l * sigma_l).sqrt();
-    if trial > bound_t {
-        let scale = bound_t / trial;
-        sigma_m *= scale;
-        sigma_l *= scale;
+    let trial_m = old.m + e_t * d_eps.m;
+    let trial_l = old.l + e_t * d_eps.l;
+    let trial2 = trial_m * trial_m + trial_l * trial_l;
+    let trial = trial2.sqrt();
+    // The frictional gain is >= 0 for mu_0 >= mu_inf >= 0 (validated parameters): a trial
+    // inside the cohesion needs no friction exponential.
+    let mut scale = 1.0;
+    if trial > cohesion || params.mu_inf < 0.0 || params.mu_0 < params.mu_inf {
+        // 1/|trial| is computed while the friction exponential runs (off the critical path).
+        let inv_trial = 1.0 / trial;
+        let bound_t = cohesion + friction_gain(params, 1.0 / params.sigma_n0, sigma_n);
+        if trial > bound_t {
+            scale = bound_t * inv_trial;
+        }
     }
-    (FacetStress::new(sigma_n, sigma_m, sigma_l), inv_e_n)
+    let stress = FacetStress::new(sigma_n, scale * trial_m, scale * trial_l);
+
+    // Dissipation (formulation §3.5): the normal part as in `trapezoidal_dissipation`; the
+    // shear part, with sigma_T = scale x trial, regrouped as
+    // scale (trial . d eps_T) + sigma_T,old . d eps_T - (scale^2 |trial|^2 - |sigma_T,old|^2)/E_T
+    // so that few operations follow the friction exponential.
+    let inv_e_t = inv_e0 * inv_alpha;
+    let normal = (sigma_n + old.n) * (d_eps.n - (sigma_n - old.n) * inv_e_n);
+    let x = trial_m * d_eps.m + trial_l * d_eps.l;
+    let y = old.m * d_eps.m + old.l * d_eps.l + (old.m * old.m + old.l * old.l) * inv_e_t;
+    let shear = (scale * x + y) - scale * scale * (trial2 * inv_e_t);
+    (stress, 0.5 * (normal + shear))
 }
 
 /// Magnitude of the compressive boundary sigma_bc, MPa (formulation §3.3), for the facet's
@@ -262,25 +371,36 @@ fn compression_friction(
 /// exponential beyond. H_c depends on r_DV, the deviatoric-to-volumetric strain ratio.
 #[inline]
 pub fn compressive_boundary(params: &MatrixParams, eps_n: f64, eps_v: f64) -> f64 {
+    compressive_boundary_with(params, 1.0 / params.e0, eps_n, eps_v)
+}
+
+/// [`compressive_boundary`] with 1/E0 given (the law passes the cached value; same bits).
+/// H_c = (H_c0 - H_c1)/(1 + kappa_c2 <r_DV - kappa_c1>) + H_c1 with r_DV = |eps_D|/q,
+/// q = eps_V0 - eps_V (eps_V < 0) or eps_V0, is evaluated with one division as
+/// (H_c0 - H_c1) q / (q + kappa_c2 (|eps_D| - kappa_c1 q)) + H_c1, and only beyond the plateau.
+#[inline(always)]
+fn compressive_boundary_with(params: &MatrixParams, inv_e0: f64, eps_n: f64, eps_v: f64) -> f64 {
     let e0 = params.e0;
     let sigma_c0 = params.sigma_c0;
     let eps_d = eps_n - eps_v;
     let eps_dv = eps_v + params.beta * eps_d;
-    let eps_c0 = sigma_c0 / e0;
-    let eps_c1 = params.kappa_c0 * eps_c0;
-    let eps_v0 = params.kappa_c3 * eps_c0;
-    let r_dv = if eps_v < 0.0 {
-        -eps_d.abs() / (eps_v - eps_v0)
-    } else {
-        eps_d.abs() / eps_v0
-    };
-    let h_c0 = params.h_c0_ratio * e0;
-    let h_c1 = params.h_c1_ratio * e0;
-    let h_c = (h_c0 - h_c1) / (1.0 + params.kappa_c2 * (r_dv - params.kappa_c1).max(0.0)) + h_c1;
+    let eps_c0 = sigma_c0 * inv_e0;
     let y = -eps_dv;
     if y <= eps_c0 {
-        sigma_c0
-    } else if y <= eps_c1 {
+        return sigma_c0;
+    }
+    let eps_c1 = params.kappa_c0 * eps_c0;
+    let eps_v0 = params.kappa_c3 * eps_c0;
+    let q = if eps_v < 0.0 { eps_v0 - eps_v } else { eps_v0 };
+    let over = eps_d.abs() - params.kappa_c1 * q;
+    let h_c0 = params.h_c0_ratio * e0;
+    let h_c1 = params.h_c1_ratio * e0;
+    let h_c = if over > 0.0 {
+        (h_c0 - h_c1) * q / (q + params.kappa_c2 * over) + h_c1
+    } else {
+        (h_c0 - h_c1) + h_c1
+    };
+    if y <= eps_c1 {
         sigma_c0 + (y - eps_c0) * h_c
     } else {
         let sigma_c1 = sigma_c0 + (eps_c1 - eps_c0) * h_c;
@@ -293,14 +413,14 @@ pub fn compressive_boundary(params: &MatrixParams, eps_n: f64, eps_v: f64) -> f6
 /// (mu_0 - mu_inf) sigma_N0 exp(sigma_N / sigma_N0).
 #[inline]
 pub fn friction_boundary(params: &MatrixParams, sigma_n: f64) -> f64 {
-    params.r_st * params.sigma_t + friction_gain(params, sigma_n)
+    params.r_st * params.sigma_t + friction_gain(params, 1.0 / params.sigma_n0, sigma_n)
 }
 
 /// The frictional part of sigma_bs, MPa: (mu_0 - mu_inf) sigma_N0 (1 - exp(sigma_N/sigma_N0))
-/// - mu_inf sigma_N (>= 0 for sigma_N <= 0).
-#[inline]
-fn friction_gain(params: &MatrixParams, sigma_n: f64) -> f64 {
+/// - mu_inf sigma_N (>= 0 for sigma_N <= 0), with `inv_sigma_n0` = 1/sigma_N0 (1/MPa).
+#[inline(always)]
+fn friction_gain(params: &MatrixParams, inv_sigma_n0: f64, sigma_n: f64) -> f64 {
     let d_mu = params.mu_0 - params.mu_inf;
     let s_n0 = params.sigma_n0;
-    d_mu * s_n0 * (1.0 - (sigma_n / s_n0).exp()) - params.mu_inf * sigma_n
+    d_mu * s_n0 * (1.0 - (sigma_n * inv_sigma_n0).exp()) - params.mu_inf * sigma_n
 }

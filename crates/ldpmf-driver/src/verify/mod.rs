@@ -3,3 +3,4 @@
 pub mod pullout;
 pub mod single_tet;
 pub mod tessellation;
+pub mod crosscode;

@@ -28,9 +28,7 @@ pub use compare::{
     ComparisonRow, Reference, ZERO_PEAK, compare_facets, compare_nodes, history_csv, rel_rms,
     summary, to_csv,
 };
-pub use input::{
-    Amplitude, FACET_NODES, PrescribedDof, PrescribedMotion, TetFacet, TetGeometry, read_params,
-};
+pub use input::{Amplitude, PrescribedDof, PrescribedMotion, TetFacet, TetGeometry, read_params};
 pub use reference::{Table, read_text};
 pub use replay::{FacetLaw, FacetSample, LdpmLaw, Sample, VolumetricMeasure, replay};
 

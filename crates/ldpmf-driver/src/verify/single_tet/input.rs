@@ -8,27 +8,11 @@ use ldpmf_assembly::kinematics::{FacetFrame, FacetGeometry, NodeDofs};
 use ldpmf_assembly::nalgebra::Vector3;
 use ldpmf_assembly::tetrahedron::Tetrahedron;
 use ldpmf_constitutive::matrix::{DEFAULT_KAPPA_C3, MatrixParams};
+use ldpmf_geometry::tessellation::{FACET_NODE_I, FACET_NODE_J};
 use ldpmf_geometry::workbench::WorkbenchMesh;
 
 use super::SingleTetError;
 use super::reference::read_text;
-
-/// Local node pair (I, J) of the 12 facets of a tetrahedron, in the Workbench facet order
-/// (formulation.md §1.5: I = [0,0,0,0,0,0,1,1,1,1,2,2], J = [1,1,2,2,3,3,2,2,3,3,3,3]).
-pub const FACET_NODES: [(usize, usize); 12] = [
-    (0, 1),
-    (0, 1),
-    (0, 2),
-    (0, 2),
-    (0, 3),
-    (0, 3),
-    (1, 2),
-    (1, 2),
-    (1, 3),
-    (1, 3),
-    (2, 3),
-    (2, 3),
-];
 
 /// Largest accepted |p − (x_J − x_I)/ℓ| between the file's normal and the edge direction
 /// (the facet file prints 10 significant digits).
@@ -84,7 +68,11 @@ impl TetGeometry {
         let x = tet_nodes.map(|k| mesh.nodes[k]);
         let tet = Tetrahedron::new(x)?;
         let mut facets = Vec::with_capacity(12);
-        for (f, (row, &(a, b))) in rows.iter().zip(FACET_NODES.iter()).enumerate() {
+        for (f, (row, (&a, &b))) in rows
+            .iter()
+            .zip(FACET_NODE_I.iter().zip(FACET_NODE_J.iter()))
+            .enumerate()
+        {
             let (x_i, x_j) = (x[a], x[b]);
             let d = x_j - x_i;
             let length = d.norm();

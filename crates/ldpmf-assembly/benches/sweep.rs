@@ -1,0 +1,70 @@
+//! Internal-force sweep timing on the cross-code UC mesh (151,644 facets) and TPB LDPM mesh
+//! (158,964 facets), with 1 and 2 rayon threads. Needs `../shared/benchmarks/ldpm-crosscode`
+//! (skipped when absent). Run: `cargo bench -p ldpmf-assembly --bench sweep`.
+
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ldpmf_assembly::kinematics::{NodeDofs, NodeLoad};
+use ldpmf_assembly::model::Model;
+use ldpmf_assembly::nalgebra::Vector3;
+use ldpmf_constitutive::matrix::MatrixParams;
+use ldpmf_geometry::tessellation::{TessellationOptions, tessellate};
+use ldpmf_geometry::workbench::WorkbenchMesh;
+
+fn model(dir: &Path) -> Option<Model> {
+    let mesh = WorkbenchMesh::read_dir(dir).ok()?;
+    let opts = TessellationOptions::from_diameters(&mesh.diameters).ok()?;
+    let facets = tessellate(&mesh.nodes, &mesh.diameters, &mesh.tets, &opts).ok()?;
+    let p = MatrixParams::from_ron_str(include_str!(
+        "../../../data/materials/crosscode_specimens.ron"
+    ))
+    .ok()?;
+    Model::new(&mesh.nodes, &mesh.tets, &facets, p).ok()
+}
+
+fn bench(c: &mut Criterion) {
+    let root = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/benchmarks/ldpm-crosscode"
+    ));
+    for (name, dir) in [("uc", "uc-fixed/mesh"), ("tpb", "tpb/mesh")] {
+        let Some(mut m) = model(&root.join(dir)) else {
+            eprintln!(
+                "sweep bench: {} not found, skipped",
+                root.join(dir).display()
+            );
+            continue;
+        };
+        // A compressive field (strain ~ -1e-3 along z) with some shear: every facet works.
+        let u: Vec<NodeDofs> = m
+            .nodes
+            .iter()
+            .map(|p| {
+                NodeDofs::new(
+                    Vector3::new(1e-4 * p.y, 2e-4 * p.x, -1e-3 * p.z),
+                    Vector3::zeros(),
+                )
+            })
+            .collect();
+        let mut f = vec![NodeLoad::ZERO; m.n_nodes()];
+        println!("{name}: {} nodes, {} facets", m.n_nodes(), m.n_facets());
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            c.bench_function(
+                &format!("sweep_{name}_{}_facets_{threads}_threads", m.n_facets()),
+                |b| b.iter(|| pool.install(|| m.trial_forces(&u, &mut f).expect("sweep"))),
+            );
+        }
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(5));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,271 @@
+//! `cargo xtask verify crosscode --test NAME`: the specimen tests of the LDPM cross-code
+//! benchmark (see `ldpmf_driver::verify::crosscode`). Writes `target/verify/crosscode-<test>.csv`
+//! (our curve / history), replaces the test's rows of `target/verify/crosscode-summary.csv`
+//! (`test,quantity,peers_min,peers_max,ours`), and copies the summary and a PNG of ours against
+//! every peer to `docs/verification/`.
+
+use std::path::PathBuf;
+
+use ldpmf_driver::explicit::{ExplicitOptions, MassScaling};
+use ldpmf_driver::history::History;
+use ldpmf_driver::plot::{Chart, Series, write_png};
+use ldpmf_driver::verify::crosscode::{
+    Benchmark, RunOptions, SummaryRow, TestName, default_mass_scaling, modal, our_curve, peers,
+    update_summary,
+};
+
+/// Arguments of `verify crosscode`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Test: uc-fixed, uc-free, dogbone, uniaxial-strain, free-vibration, tpb.
+    #[arg(long)]
+    pub test: String,
+    /// Benchmark folder.
+    #[arg(long, default_value = "../shared/benchmarks/ldpm-crosscode")]
+    pub data: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "target/verify")]
+    pub out: PathBuf,
+    /// Folder for the copies of the summary and plots.
+    #[arg(long, default_value = "docs/verification")]
+    pub docs: PathBuf,
+    /// Selective mass scaling to this stable step, s (default per test; 0 = physical masses).
+    #[arg(long)]
+    pub target_dt: Option<f64>,
+    /// End time, s (default: the deck's total time).
+    #[arg(long)]
+    pub end_time: Option<f64>,
+    /// Output interval, s.
+    #[arg(long, default_value_t = 1e-3)]
+    pub output_every: f64,
+    /// Mass-proportional damping, 1/s.
+    #[arg(long, default_value_t = 0.0)]
+    pub damping: f64,
+}
+
+fn tolerance(test: TestName) -> f64 {
+    match test {
+        TestName::Dogbone => 0.03,
+        _ => 0.02,
+    }
+}
+
+/// Runs one test.
+pub fn run(args: Args) -> crate::XResult {
+    let test = TestName::parse(&args.test)?;
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::create_dir_all(&args.docs)?;
+    let t0 = std::time::Instant::now();
+    let mut bench = Benchmark::build(test, &args.data)?;
+    println!(
+        "{}: {} nodes, {} facets, {} governing nodes, built in {:.1} s",
+        test.dir(),
+        bench.model.n_nodes(),
+        bench.model.n_facets(),
+        bench.constraints.n_governing(),
+        t0.elapsed().as_secs_f64()
+    );
+    let results = args.data.join(test.dir()).join("results");
+    let mut rows = Vec::new();
+    let mut failed = Vec::new();
+    if test == TestName::FreeVibration {
+        let modes = modal::natural_frequencies(&bench.model, &bench.constraints, 4)?;
+        println!(
+            "modal: {} free DOFs, {} iterations, f = {:?} Hz",
+            modes.free_dofs, modes.iterations, modes.frequencies_hz
+        );
+        let fft = peers::read_peers(&results, "_FFT_data.txt")?;
+        let mut h = History::new(vec!["mode".into(), "frequency_Hz".into()]);
+        for (k, f) in modes.frequencies_hz.iter().enumerate() {
+            h.push(vec![(k + 1) as f64, *f])?;
+        }
+        h.write_csv(&args.out.join("crosscode-free-vibration.csv"))?;
+        // First two (bending) modes against the peers' Ux and Uy spectrum peaks of the gauge
+        // node (FFT resolution 11.4 Hz).
+        for (col, name, ours) in [
+            (1usize, "f1_bending_Hz", modes.frequencies_hz[0]),
+            (2usize, "f2_bending_Hz", modes.frequencies_hz[1]),
+        ] {
+            let vals: Vec<f64> = fft
+                .iter()
+                .filter_map(|p| peers::fft_peak(p, col, 500.0, 3000.0))
+                .collect();
+            for (p, v) in fft.iter().zip(&vals) {
+                println!("  peer {} {name}: {v:.1}", p.name);
+            }
+            let (lo, hi) = band(&vals);
+            check(&mut failed, test, name, lo, hi, ours, tolerance(test));
+            rows.push(SummaryRow {
+                test: test.dir().into(),
+                quantity: name.into(),
+                peers_min: lo,
+                peers_max: hi,
+                ours,
+            });
+        }
+    } else {
+        let scaling = match args.target_dt {
+            Some(dt) if dt > 0.0 => MassScaling::TargetStep(dt),
+            Some(_) => MassScaling::None,
+            None => default_mass_scaling(test),
+        };
+        let opts = RunOptions {
+            explicit: ExplicitOptions {
+                mass_scaling: scaling,
+                damping: args.damping,
+                ..Default::default()
+            },
+            end_time: args.end_time,
+            output_every: args.output_every,
+        };
+        let r = bench.run_explicit(&opts)?;
+        println!(
+            "explicit: {} steps of {:.3e} s (physical stable x0.9: {:.3e} s; added mass {:.1} %), \
+             wall {:.1} s, {:.2} ms/step, final energy error {:.3} %",
+            r.steps,
+            r.dt,
+            r.dt_physical,
+            100.0 * r.added_mass,
+            r.wall_s,
+            r.ms_per_step,
+            r.history
+                .rows
+                .last()
+                .and_then(|x| x.last())
+                .copied()
+                .unwrap_or(f64::NAN)
+        );
+        r.history
+            .write_csv(&args.out.join(format!("crosscode-{}.csv", test.dir())))?;
+        let ours = our_curve(test, &r.history);
+        let peer = peers::read_peers(&results, "_data.txt")?;
+        let mut series = vec![Series {
+            label: "ldpmf (ours)".into(),
+            points: ours.clone(),
+        }];
+        for p in &peer {
+            series.push(Series {
+                label: p.name.clone(),
+                points: p.pairs(1, 2),
+            });
+        }
+        let (xl, yl) = match test {
+            TestName::Dogbone => ("top displacement u [mm]", "stress [MPa]"),
+            _ => ("strain [-]", "stress [MPa]"),
+        };
+        let chart = Chart {
+            title: format!("cross-code {}", test.dir()),
+            x_label: xl.into(),
+            y_label: yl.into(),
+            series,
+        };
+        let png = args.docs.join(format!("crosscode-{}.png", test.dir()));
+        if let Err(e) = write_png(&chart, &png, (1000, 700)) {
+            eprintln!("plot: {e}");
+        }
+        let ours_end = ours.iter().map(|p| p.0).fold(0.0, f64::max);
+        match test {
+            TestName::UniaxialStrain => {
+                for eps in [0.005, 0.01, 0.02, 0.03, 0.04] {
+                    if eps > ours_end {
+                        continue;
+                    }
+                    let vals: Vec<f64> = peer
+                        .iter()
+                        .filter_map(|p| peers::interpolate(&p.pairs(1, 2), eps))
+                        .collect();
+                    let (lo, hi) = band(&vals);
+                    let o = peers::interpolate(&ours, eps).unwrap_or(f64::NAN);
+                    let name = format!("stress_at_strain_{eps}_MPa");
+                    check(&mut failed, test, &name, lo, hi, o, 0.0);
+                    rows.push(SummaryRow {
+                        test: test.dir().into(),
+                        quantity: name,
+                        peers_min: lo,
+                        peers_max: hi,
+                        ours: o,
+                    });
+                }
+            }
+            _ => {
+                let vals: Vec<f64> = peer
+                    .iter()
+                    .map(|p| peers::peak_abs(&p.pairs(1, 2)))
+                    .collect();
+                for (p, v) in peer.iter().zip(&vals) {
+                    println!("  peer {} peak {v:.4} MPa", p.name);
+                }
+                let (lo, hi) = band(&vals);
+                let o = peers::peak_abs(&ours);
+                check(
+                    &mut failed,
+                    test,
+                    "peak_stress_MPa",
+                    lo,
+                    hi,
+                    o,
+                    tolerance(test),
+                );
+                rows.push(SummaryRow {
+                    test: test.dir().into(),
+                    quantity: "peak_stress_MPa".into(),
+                    peers_min: lo,
+                    peers_max: hi,
+                    ours: o,
+                });
+            }
+        }
+        let err_max = r
+            .history
+            .values("energy_error_percent")
+            .unwrap_or_default()
+            .into_iter()
+            .fold(0.0, f64::max);
+        rows.push(SummaryRow {
+            test: test.dir().into(),
+            quantity: "ms_per_step".into(),
+            peers_min: f64::NAN,
+            peers_max: f64::NAN,
+            ours: r.ms_per_step,
+        });
+        rows.push(SummaryRow {
+            test: test.dir().into(),
+            quantity: "energy_error_max_percent".into(),
+            peers_min: f64::NAN,
+            peers_max: f64::NAN,
+            ours: err_max,
+        });
+    }
+    let summary = args.out.join("crosscode-summary.csv");
+    update_summary(&summary, &rows)?;
+    std::fs::copy(&summary, args.docs.join("crosscode-summary.csv"))?;
+    if failed.is_empty() {
+        println!("{}: all within tolerance", test.dir());
+        Ok(())
+    } else {
+        Err(failed.join("; ").into())
+    }
+}
+
+fn band(v: &[f64]) -> (f64, f64) {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo, hi)
+}
+
+fn check(failed: &mut Vec<String>, test: TestName, q: &str, lo: f64, hi: f64, ours: f64, tol: f64) {
+    let ok = ours >= lo * (1.0 - tol) && ours <= hi * (1.0 + tol);
+    println!(
+        "{} {q}: peers {lo:.4}..{hi:.4} (±{:.0} %), ours {ours:.4} -> {}",
+        test.dir(),
+        100.0 * tol,
+        if ok { "PASS" } else { "FAIL" }
+    );
+    if !ok {
+        failed.push(format!(
+            "{} {q}: ours {ours:.4} outside {lo:.4}..{hi:.4} ±{:.0} %",
+            test.dir(),
+            100.0 * tol
+        ));
+    }
+}
