@@ -38,6 +38,9 @@ pub struct Args {
     /// Output interval, s.
     #[arg(long, default_value_t = 1e-3)]
     pub output_every: f64,
+    /// Snapshot times, s (comma separated), written as VTU into `<out>/crosscode-<test>-vtu/`.
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots: Vec<f64>,
     /// Mass-proportional damping, 1/s.
     #[arg(long, default_value_t = 0.0)]
     pub damping: f64,
@@ -117,6 +120,8 @@ pub fn run(args: Args) -> crate::XResult {
             },
             end_time: args.end_time,
             output_every: args.output_every,
+            snapshots: args.snapshots.clone(),
+            snapshot_dir: args.out.join(format!("crosscode-{}-vtu", test.dir())),
         };
         let r = bench.run_explicit(&opts)?;
         println!(
@@ -139,16 +144,18 @@ pub fn run(args: Args) -> crate::XResult {
             .write_csv(&args.out.join(format!("crosscode-{}.csv", test.dir())))?;
         let ours = our_curve(test, &r.history);
         let peer = peers::read_peers(&results, "_data.txt")?;
-        let mut series = vec![Series {
-            label: "ldpmf (ours)".into(),
-            points: ours.clone(),
-        }];
-        for p in &peer {
-            series.push(Series {
+        // Peers first, ours last (drawn on top).
+        let mut series: Vec<Series> = peer
+            .iter()
+            .map(|p| Series {
                 label: p.name.clone(),
                 points: p.pairs(1, 2),
-            });
-        }
+            })
+            .collect();
+        series.push(Series {
+            label: "ldpmf (ours)".into(),
+            points: ours.clone(),
+        });
         let (xl, yl) = match test {
             TestName::Dogbone => ("top displacement u [mm]", "stress [MPa]"),
             _ => ("strain [-]", "stress [MPa]"),
@@ -215,11 +222,18 @@ pub fn run(args: Args) -> crate::XResult {
                 });
             }
         }
+        // Largest energy-balance error once the external work exceeds 1e-3 of its final value
+        // (before that the error is a ratio of vanishing energies).
+        let w_ext = r.history.values("W_ext_Nmm").unwrap_or_default();
+        let w_final = w_ext.last().copied().unwrap_or(0.0).abs();
         let err_max = r
             .history
             .values("energy_error_percent")
             .unwrap_or_default()
             .into_iter()
+            .zip(&w_ext)
+            .filter(|(_, w)| w.abs() > 1e-3 * w_final)
+            .map(|(e, _)| e)
             .fold(0.0, f64::max);
         rows.push(SummaryRow {
             test: test.dir().into(),

@@ -23,6 +23,33 @@ fn model(dir: &Path) -> Option<Model> {
     Model::new(&mesh.nodes, &mesh.tets, &facets, p).ok()
 }
 
+/// CPU time of the calling thread, ns (Linux `CLOCK_THREAD_CPUTIME_ID`).
+#[cfg(target_os = "linux")]
+fn thread_cpu_ns() -> u64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: valid pointer to a properly laid out timespec; clock id 3 = thread CPU time.
+    unsafe { clock_gettime(3, &mut t) };
+    (t.sec as u64) * 1_000_000_000 + t.nsec as u64
+}
+
+/// Wall-clock fallback off Linux.
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu_ns() -> u64 {
+    use std::time::{SystemTime, UNIX_EPOCH};
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
+}
+
 fn bench(c: &mut Criterion) {
     let root = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -49,6 +76,23 @@ fn bench(c: &mut Criterion) {
             .collect();
         let mut f = vec![NodeLoad::ZERO; m.n_nodes()];
         println!("{name}: {} nodes, {} facets", m.n_nodes(), m.n_facets());
+        // CPU time of one thread (the loaded shared machine makes wall time meaningless).
+        let pool1 = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let cpu_ms = pool1.install(|| {
+            m.trial_forces(&u, &mut f).expect("sweep");
+            let t0 = thread_cpu_ns();
+            for _ in 0..10 {
+                m.trial_forces(&u, &mut f).expect("sweep");
+            }
+            (thread_cpu_ns() - t0) as f64 / 10.0 / 1e6
+        });
+        println!(
+            "{name}: single-thread CPU time per sweep {cpu_ms:.2} ms ({:.1} ns per facet)",
+            cpu_ms * 1e6 / m.n_facets() as f64
+        );
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

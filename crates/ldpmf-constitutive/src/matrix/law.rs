@@ -91,8 +91,8 @@ fn running_max_of_sqrt(max: f64, norm2: f64) -> f64 {
 }
 
 /// One increment through one branch: tension-shear if `tension`, else compression-friction.
-/// Out of line on purpose: measured (docs/drafts/matrix.md, Performance) 8-15 % faster on
-/// every bench path than with `#[inline(always)]`.
+/// Out of line on purpose: measured (docs/drafts/matrix.md, Performance) 10-15 % faster on
+/// the tension and compression bench paths than with `#[inline(always)]`.
 #[inline(never)]
 fn update_single(
     params: &MatrixParams,
@@ -139,9 +139,11 @@ fn update_single(
             params, c, state, &strain, d_eps, eps_t2, eps_n_max, eps_t_max, inv_e0, inv_alpha,
         )
     } else {
-        compression_friction(
+        let (stress, inv_e_n) = compression_friction(
             params, &old, &strain, d_eps, eps_v, eps_n_max, eps_t_max, inv_e0, inv_alpha,
-        )
+        );
+        let d = trapezoidal_dissipation(&stress, &old, d_eps, inv_e_n, inv_e0 * inv_alpha);
+        (stress, d)
     };
 
     FacetUpdate {
@@ -187,7 +189,8 @@ pub fn tensile_strength_at(c: &FacetConstants, sin_w: f64, cos2_w: f64) -> f64 {
     c.sigma_t() * 2.0 / (sin_w + (sin_w * sin_w + 4.0 * k).sqrt())
 }
 
-/// Tension-shear branch, eps_N > 0 (formulation §3.2). Returns the new stresses.
+/// Tension-shear branch, eps_N > 0 (formulation §3.2). Returns the new stresses and the
+/// dissipation of the increment per unit facet volume (MPa).
 ///
 /// Division- and root-lean form of §3.2 (same equations): with chi = sqrt(eps_N^2 + alpha
 /// eps_T^2) and G = eps_N + sqrt(eps_N^2 + 4 c alpha eps_T^2), c = alpha/r^2,
@@ -271,11 +274,11 @@ fn tension_shear(
     let sigma_old = sigma_old2.sqrt();
     let sigma = bound.min((sigma_old + e0 * (chi - chi_old)).max(0.0));
     let f = sigma * inv_chi;
-    // Dissipation (formulation §3.5) written for sigma = f (eps_N, alpha eps_M, alpha eps_L):
-    // 0.5 (sigma + sigma_old).d eps - (U - U_old) with sigma.d eps = f (eps_N d eps_N +
-    // alpha (eps_M d eps_M + eps_L d eps_L)) and 2 U = sigma^2/E0 (the same trapezoidal
-    // expression as `trapezoidal_dissipation`, regrouped so that only three operations
-    // follow sigma).
+    // Dissipation (formulation §3.5): `trapezoidal_dissipation` expanded as
+    // 0.5 (s + s_old).d eps - 0.5 (s.s/E - s_old.s_old/E), E = (E0, E_T, E_T), and written for
+    // s = f (eps_N, alpha eps_M, alpha eps_L): s.d eps = f (eps_N d eps_N + alpha (eps_M d eps_M
+    // + eps_L d eps_L)) and s.s/E = sigma^2/E0 (s_old.s_old/E = sigma_old^2/E0). Same value up
+    // to round-off; only three operations follow sigma (the end of the critical path).
     let a = eps_n * d_eps.n + alpha * (strain.m * d_eps.m + strain.l * d_eps.l);
     let b = old.n * d_eps.n + old.m * d_eps.m + old.l * d_eps.l + sigma_old2 * inv_e0;
     let dissipation = 0.5 * ((f * a + b) - sigma * sigma * inv_e0);
@@ -286,12 +289,12 @@ fn tension_shear(
 }
 
 /// Compression-friction branch, eps_N <= 0 (formulation §3.3). Returns the new stresses and
-/// the dissipation of the increment (normal modulus E0, or E_d after densification).
+/// the reciprocal of the normal modulus used (E0, or E_d after densification).
 ///
 /// Two exact short cuts: sigma_bc >= sigma_c0 (validated parameters: H_c >= 0,
 /// kappa_c0 >= 1), so it is evaluated only when the elastic trial passes -sigma_c0; and the
-/// frictional part of sigma_bs is >= 0 (mu_0 >= mu_inf >= 0), so a shear trial inside the
-/// cohesion needs neither the friction exponential nor its square root.
+/// frictional part of sigma_bs is >= 0 (mu_0 >= mu_inf >= 0, checked here), so a shear trial
+/// inside the cohesion needs no friction exponential.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn compression_friction(
@@ -336,33 +339,22 @@ fn compression_friction(
     } else {
         sigma_s
     };
-    let trial_m = old.m + e_t * d_eps.m;
-    let trial_l = old.l + e_t * d_eps.l;
-    let trial2 = trial_m * trial_m + trial_l * trial_l;
-    let trial = trial2.sqrt();
+    let mut sigma_m = old.m + e_t * d_eps.m;
+    let mut sigma_l = old.l + e_t * d_eps.l;
+    let trial = (sigma_m * sigma_m + sigma_l * sigma_l).sqrt();
     // The frictional gain is >= 0 for mu_0 >= mu_inf >= 0 (validated parameters): a trial
     // inside the cohesion needs no friction exponential.
-    let mut scale = 1.0;
     if trial > cohesion || params.mu_inf < 0.0 || params.mu_0 < params.mu_inf {
         // 1/|trial| is computed while the friction exponential runs (off the critical path).
         let inv_trial = 1.0 / trial;
         let bound_t = cohesion + friction_gain(params, 1.0 / params.sigma_n0, sigma_n);
         if trial > bound_t {
-            scale = bound_t * inv_trial;
+            let scale = bound_t * inv_trial;
+            sigma_m *= scale;
+            sigma_l *= scale;
         }
     }
-    let stress = FacetStress::new(sigma_n, scale * trial_m, scale * trial_l);
-
-    // Dissipation (formulation §3.5): the normal part as in `trapezoidal_dissipation`; the
-    // shear part, with sigma_T = scale x trial, regrouped as
-    // scale (trial . d eps_T) + sigma_T,old . d eps_T - (scale^2 |trial|^2 - |sigma_T,old|^2)/E_T
-    // so that few operations follow the friction exponential.
-    let inv_e_t = inv_e0 * inv_alpha;
-    let normal = (sigma_n + old.n) * (d_eps.n - (sigma_n - old.n) * inv_e_n);
-    let x = trial_m * d_eps.m + trial_l * d_eps.l;
-    let y = old.m * d_eps.m + old.l * d_eps.l + (old.m * old.m + old.l * old.l) * inv_e_t;
-    let shear = (scale * x + y) - scale * scale * (trial2 * inv_e_t);
-    (stress, 0.5 * (normal + shear))
+    (FacetStress::new(sigma_n, sigma_m, sigma_l), inv_e_n)
 }
 
 /// Magnitude of the compressive boundary sigma_bc, MPa (formulation §3.3), for the facet's

@@ -261,8 +261,12 @@ fn constraints_of(
 }
 
 /// Options of an explicit benchmark run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
+    /// Times (s, ascending) at which VTU snapshots are written into `snapshot_dir`.
+    pub snapshots: Vec<f64>,
+    /// Folder of the snapshots (`<test>-<k>.vtu`, `<test>-<k>-nodes.vtu`, `<test>.pvd`).
+    pub snapshot_dir: PathBuf,
     /// Explicit solver options.
     pub explicit: ExplicitOptions,
     /// End time, s (None: the deck's total time).
@@ -384,12 +388,29 @@ impl Benchmark {
         };
         let t0 = Instant::now();
         let mut next_out = 0.0;
+        let mut next_snap = 0;
+        let mut pvd = ldpmf_geometry::vtk::PvdCollection::new();
+        if !opts.snapshots.is_empty() {
+            std::fs::create_dir_all(&opts.snapshot_dir).map_err(|e| {
+                format!(
+                    "{}: cannot create the snapshot folder: {e}",
+                    opts.snapshot_dir.display()
+                )
+            })?;
+        }
         let mut last_print = Instant::now();
         while solver.time < end - 0.5 * solver.dt {
             solver.step(&mut self.model, &self.constraints)?;
             if solver.time >= next_out - 1e-12 {
                 history.push(sample(&solver, &self.model))?;
                 next_out += opts.output_every;
+            }
+            if next_snap < opts.snapshots.len() && solver.time >= opts.snapshots[next_snap] - 1e-12
+            {
+                let name = format!("{}-{next_snap}.vtu", self.test.dir());
+                solver.write_snapshot(&self.model, &self.facets, &opts.snapshot_dir.join(&name))?;
+                pvd.push(solver.time, name);
+                next_snap += 1;
             }
             if last_print.elapsed().as_secs_f64() > 30.0 {
                 last_print = Instant::now();
@@ -407,6 +428,9 @@ impl Benchmark {
             }
         }
         history.push(sample(&solver, &self.model))?;
+        if !opts.snapshots.is_empty() {
+            pvd.write(&opts.snapshot_dir.join(format!("{}.pvd", self.test.dir())))?;
+        }
         let wall = t0.elapsed().as_secs_f64();
         Ok(RunResult {
             history,
