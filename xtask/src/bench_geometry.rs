@@ -14,10 +14,6 @@ use ldpmf_geometry::mesostructure::{Mesostructure, StageTimes};
 /// Arguments.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Folder of the cross-code benchmark data (unused by this benchmark; kept for symmetry
-    /// with the verification commands).
-    #[arg(long, default_value = "../shared/benchmarks/ldpm-crosscode")]
-    pub data: PathBuf,
     /// Folder of the scenario files.
     #[arg(long, default_value = "data/scenarios")]
     pub scenarios: PathBuf,

@@ -41,6 +41,10 @@ pub struct Args {
     /// Snapshot times, s (comma separated), written as VTU into `<out>/crosscode-<test>-vtu/`.
     #[arg(long, value_delimiter = ',')]
     pub snapshots: Vec<f64>,
+    /// Do not run: re-read `<out>/crosscode-<test>.csv` of an earlier run and redo the
+    /// comparison, summary rows and plot (run statistics rows are then left out).
+    #[arg(long)]
+    pub replot: bool,
     /// Mass-proportional damping, 1/s.
     #[arg(long, default_value_t = 0.0)]
     pub damping: f64,
@@ -123,26 +127,35 @@ pub fn run(args: Args) -> crate::XResult {
             snapshots: args.snapshots.clone(),
             snapshot_dir: args.out.join(format!("crosscode-{}-vtu", test.dir())),
         };
-        let r = bench.run_explicit(&opts)?;
-        println!(
-            "explicit: {} steps of {:.3e} s (physical stable x0.9: {:.3e} s; added mass {:.1} %), \
-             wall {:.1} s, {:.2} ms/step, final energy error {:.3} %",
-            r.steps,
-            r.dt,
-            r.dt_physical,
-            100.0 * r.added_mass,
-            r.wall_s,
-            r.ms_per_step,
-            r.history
-                .rows
-                .last()
-                .and_then(|x| x.last())
-                .copied()
-                .unwrap_or(f64::NAN)
-        );
-        r.history
-            .write_csv(&args.out.join(format!("crosscode-{}.csv", test.dir())))?;
-        let ours = our_curve(test, &r.history);
+        let csv = args.out.join(format!("crosscode-{}.csv", test.dir()));
+        let r = if args.replot {
+            None
+        } else {
+            let r = bench.run_explicit(&opts)?;
+            println!(
+                "explicit: {} steps of {:.3e} s (physical stable x0.9: {:.3e} s; added mass {:.1} %), \
+                 wall {:.1} s, {:.2} ms/step, final energy error {:.3} %",
+                r.steps,
+                r.dt,
+                r.dt_physical,
+                100.0 * r.added_mass,
+                r.wall_s,
+                r.ms_per_step,
+                r.history
+                    .rows
+                    .last()
+                    .and_then(|x| x.last())
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            );
+            r.history.write_csv(&csv)?;
+            Some(r)
+        };
+        let history = match &r {
+            Some(r) => r.history.clone(),
+            None => History::read_csv(&csv)?,
+        };
+        let ours = our_curve(test, &history);
         let peer = peers::read_peers(&results, "_data.txt")?;
         // Peers first, ours last (drawn on top).
         let mut series: Vec<Series> = peer
@@ -224,10 +237,9 @@ pub fn run(args: Args) -> crate::XResult {
         }
         // Largest energy-balance error once the external work exceeds 1e-3 of its final value
         // (before that the error is a ratio of vanishing energies).
-        let w_ext = r.history.values("W_ext_Nmm").unwrap_or_default();
+        let w_ext = history.values("W_ext_Nmm").unwrap_or_default();
         let w_final = w_ext.last().copied().unwrap_or(0.0).abs();
-        let err_max = r
-            .history
+        let err_max = history
             .values("energy_error_percent")
             .unwrap_or_default()
             .into_iter()
@@ -235,13 +247,26 @@ pub fn run(args: Args) -> crate::XResult {
             .filter(|(_, w)| w.abs() > 1e-3 * w_final)
             .map(|(e, _)| e)
             .fold(0.0, f64::max);
-        rows.push(SummaryRow {
-            test: test.dir().into(),
-            quantity: "ms_per_step".into(),
-            peers_min: f64::NAN,
-            peers_max: f64::NAN,
-            ours: r.ms_per_step,
-        });
+        // With --replot the step time of the earlier run is kept from the summary file.
+        let ms = match &r {
+            Some(r) => Some(r.ms_per_step),
+            None => std::fs::read_to_string(args.out.join("crosscode-summary.csv"))
+                .ok()
+                .and_then(|t| {
+                    t.lines()
+                        .find(|l| l.starts_with(&format!("{},ms_per_step,", test.dir())))
+                        .and_then(|l| l.rsplit(',').next()?.parse::<f64>().ok())
+                }),
+        };
+        if let Some(ms) = ms {
+            rows.push(SummaryRow {
+                test: test.dir().into(),
+                quantity: "ms_per_step".into(),
+                peers_min: f64::NAN,
+                peers_max: f64::NAN,
+                ours: ms,
+            });
+        }
         rows.push(SummaryRow {
             test: test.dir().into(),
             quantity: "energy_error_max_percent".into(),

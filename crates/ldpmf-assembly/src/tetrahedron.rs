@@ -8,6 +8,7 @@
 //! (trace of the small strain / 3) would differ by a factor up to 1.4; see
 //! `docs/drafts/single_tet.md`. Rotations of the nodes do not change V.
 
+use ldpmf_geometry::tessellation::signed_tet_volume;
 use nalgebra::{Point3, Vector3};
 
 /// Errors of tetrahedron geometry.
@@ -28,14 +29,12 @@ pub enum TetrahedronError {
     },
 }
 
-/// Signed volume of the tetrahedron (x0, x1, x2, x3), mm³: (x1−x0)·((x2−x0)×(x3−x0))/6,
-/// positive when x3 lies on the side of (x0, x1, x2) that the right-hand rule points to.
+/// Signed volume of the tetrahedron (x0, x1, x2, x3), mm³: a thin wrapper over the
+/// workspace's one implementation, [`ldpmf_geometry::tessellation::signed_tet_volume`]
+/// (det[x1−x0, x2−x0, x3−x0] / 6, positive for a right-handed node order).
 #[inline]
 pub fn signed_volume(x: &[Point3<f64>; 4]) -> f64 {
-    let a = x[1] - x[0];
-    let b = x[2] - x[0];
-    let c = x[3] - x[0];
-    a.dot(&b.cross(&c)) / 6.0
+    signed_tet_volume(&x[0], &x[1], &x[2], &x[3])
 }
 
 /// Volumetric strain from the reference and current volumes (mm³), ε_V = (V − V0)/(3 V0)

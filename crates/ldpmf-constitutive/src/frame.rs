@@ -3,15 +3,17 @@
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
 /// Components of a vector in the facet's local frame: `n` along the facet normal (the edge
-/// joining the two particles), `m` and `l` in the facet plane. Used for crack openings (mm),
-/// fiber directions (unit), forces (N) and tractions (MPa); the unit is the caller's.
+/// joining the two particles), `m` and `l` in the facet plane (formulation.md §1.5). The type
+/// carries no unit of its own: the unit is the caller's and all three components share it —
+/// mm for crack openings and displacements, dimensionless for strains and unit fiber
+/// directions, N for forces, MPa for tractions (stresses).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct FacetVector {
-    /// Normal component.
+    /// Normal component, in the caller's unit (mm, N, MPa or dimensionless; see the type).
     pub n: f64,
-    /// First tangential component.
+    /// First tangential component, in the caller's unit (see the type).
     pub m: f64,
-    /// Second tangential component.
+    /// Second tangential component, in the caller's unit (see the type).
     pub l: f64,
 }
 
@@ -28,17 +30,17 @@ impl FacetVector {
         Self { n, m, l }
     }
 
-    /// Dot product.
+    /// Dot product; its unit is the product of the two operands' units.
     pub fn dot(self, o: Self) -> f64 {
         self.n * o.n + self.m * o.m + self.l * o.l
     }
 
-    /// Euclidean norm.
+    /// Euclidean norm, in the vector's unit.
     pub fn norm(self) -> f64 {
         self.dot(self).sqrt()
     }
 
-    /// Norm of the tangential part, sqrt(m^2 + l^2).
+    /// Norm of the tangential part, sqrt(m^2 + l^2), in the vector's unit.
     pub fn tangential_norm(self) -> f64 {
         (self.m * self.m + self.l * self.l).sqrt()
     }

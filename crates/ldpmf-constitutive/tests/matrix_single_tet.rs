@@ -241,7 +241,11 @@ fn eps_v_history(case_dir: &Path, prefix: &str, times: &[f64]) -> (Vec<f64>, Vec
 fn single_tet_vuel_strain_replay_all_cases() {
     let params = single_tet_params();
     let suite = repo_root().join("../shared/benchmarks/ldpm-crosscode/single-tet");
-    // Facet f (1-based) joins these 1-based nodes (benchmark README).
+    // Facet f (1-based) joins these 1-based nodes: the facet-to-edge table of formulation.md
+    // §1.5 (zero-based there: I = [0,0,0,0,0,0,1,1,1,1,2,2], J = [1,1,2,2,3,3,2,2,3,3,3,3]),
+    // which the benchmark README states for its facet order too. It is repeated here because
+    // ldpmf-constitutive must not depend on ldpmf-geometry; it must stay equal (plus one) to
+    // `ldpmf_geometry::tessellation::FACET_NODE_I` / `FACET_NODE_J`.
     let pairs = [
         (1, 2),
         (1, 2),

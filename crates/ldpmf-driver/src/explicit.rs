@@ -412,28 +412,29 @@ impl ExplicitSolver {
                     _ => free[k] = true,
                 }
             }
-            let fr: Vec<usize> = (0..6).filter(|&k| free[k]).collect();
-            if !fr.is_empty() {
-                // rhs = F_f − c (M v)_f − M_fp a_p
+            if free.iter().any(|&f| f) {
+                // M_ff a_f = F_f − c (M v)_f − M_fp a_p, solved as a 6×6 system with identity
+                // rows for the prescribed DOFs (stack-allocated, no allocation in the step).
                 let mv = mg * v_old;
                 let ma_p = mg * a;
-                let nf = fr.len();
-                let mut mff = ldpmf_assembly::nalgebra::DMatrix::<f64>::zeros(nf, nf);
-                let mut rhs = ldpmf_assembly::nalgebra::DVector::<f64>::zeros(nf);
-                for (ia, &ka) in fr.iter().enumerate() {
-                    rhs[ia] = f[ka] - c * mv[ka] - ma_p[ka];
-                    for (ib, &kb) in fr.iter().enumerate() {
-                        mff[(ia, ib)] = mg[(ka, kb)];
+                let mut m6 = *mg;
+                let mut rhs = a;
+                for k in 0..6 {
+                    if free[k] {
+                        rhs[k] = f[k] - c * mv[k] - ma_p[k];
+                    } else {
+                        for j in 0..6 {
+                            m6[(k, j)] = 0.0;
+                            m6[(j, k)] = 0.0;
+                        }
+                        m6[(k, k)] = 1.0;
                     }
                 }
-                let sol = mff.lu().solve(&rhs).ok_or(ExplicitError::Unstable {
+                a = m6.lu().solve(&rhs).ok_or(ExplicitError::Unstable {
                     step: self.step,
                     time: self.time,
                     dt,
                 })?;
-                for (ia, &ka) in fr.iter().enumerate() {
-                    a[ka] = sol[ia];
-                }
             }
             let mut v_new = Vector6::zeros();
             for k in 0..6 {

@@ -71,6 +71,30 @@ impl History {
         Some(self.rows.iter().map(|r| r[k]).collect())
     }
 
+    /// Reads a CSV written by [`History::write_csv`] (header line, then numbers).
+    pub fn read_csv(path: &Path) -> Result<Self, HistoryError> {
+        let text = std::fs::read_to_string(path).map_err(|source| HistoryError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut lines = text.lines();
+        let columns: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(|c| c.trim().to_string())
+            .collect();
+        let mut h = Self::new(columns);
+        for l in lines.filter(|l| !l.trim().is_empty()) {
+            let row = l
+                .split(',')
+                .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
+                .collect();
+            h.push(row)?;
+        }
+        Ok(h)
+    }
+
     /// Writes the CSV: a header line, then `%.10g`-like values (Rust `{:e}` with 10 digits).
     pub fn write_csv(&self, path: &Path) -> Result<(), HistoryError> {
         let io = |source| HistoryError::Io {

@@ -103,7 +103,9 @@ fn ron_options() -> ron::Options {
 
 impl Scenario {
     /// Reads, parses and validates the scenario file at `path`. A relative fiber-list path
-    /// is taken relative to the file's directory.
+    /// is taken relative to the file's directory and made absolute
+    /// ([`ldpmf_geometry::fiber::FiberSpec::with_base_dir`]), so that the scenario written back
+    /// out (`ldpmf generate`'s `out/scenario.ron`) reads the same list from any folder.
     pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
             path: path.to_path_buf(),

@@ -435,3 +435,60 @@ fn elastic_cube_100mm_paper_eq1_2() {
         assert!((r.e_theory_mpa - 33000.0).abs() < 100.0);
     }
 }
+
+/// A free governing node carrying the whole cube (every node tied in all DOFs) under a constant
+/// force F_x: rigid translation with a = F / m_total (the 6×6 governing mass, free DOFs).
+#[test]
+fn explicit_free_governing_node_rigid_translation() {
+    let m = cube(50.0, 24);
+    let mut model = model_of(&m, MatrixParams::elastic(60273.0, 0.25, 2.338e-9));
+    let nodes = model.nodes.clone();
+    let spec = ConstraintSpec {
+        governing: vec![Point3::new(25.0, 25.0, 25.0)],
+        plates: vec![RigidPlate {
+            governing: 0,
+            slaves: (0..nodes.len()).collect(),
+            dofs: DofSet::ALL,
+        }],
+        histories: vec![PiecewiseLinear::constant(10.0)],
+        forces: vec![NodalForce {
+            node: NodeRef::Governing(0),
+            dof: Dof::Ux,
+            history: 0,
+            scale: 1.0,
+        }],
+        ..Default::default()
+    };
+    let cons = Constraints::new(spec, &nodes).unwrap();
+    let mut s = ExplicitSolver::new(
+        &model,
+        &cons,
+        &ExplicitOptions {
+            dt: Some(1e-7),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for _ in 0..100 {
+        s.step(&mut model, &cons).unwrap();
+    }
+    // Exact: a = M_g⁻¹ F (the static moments of the cells couple translation and rotation when
+    // the governing node is not at the centre of mass); central difference from rest gives
+    // q_n = a Δt² n (n + 1) / 2 for a constant force.
+    let f6 = ldpmf_assembly::nalgebra::Vector6::new(10.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let a6 = s.governing_mass[0].lu().solve(&f6).unwrap();
+    let q6 = a6 * (1e-14 * 100.0 * 101.0 / 2.0);
+    let g = s.gov_u[0];
+    let got = ldpmf_assembly::nalgebra::Vector6::new(
+        g.u.x, g.u.y, g.u.z, g.theta.x, g.theta.y, g.theta.z,
+    );
+    assert!((got - q6).norm() < 1e-9 * q6.norm(), "q {got:?} vs {q6:?}");
+    // Translation close to F / m_total (centre of mass near the governing node).
+    let ux_point_mass = 10.0 / model.total_mass() * 1e-14 * 100.0 * 101.0 / 2.0;
+    assert!(
+        (g.u.x / ux_point_mass - 1.0).abs() < 0.05,
+        "u_x {} vs {ux_point_mass}",
+        g.u.x
+    );
+    assert!(s.energies.balance_error_percent() < 1e-6);
+}

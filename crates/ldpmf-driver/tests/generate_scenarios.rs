@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use ldpmf_driver::commands::generate::{Args, run};
 use ldpmf_driver::scenario::{Scenario, ScenarioError};
-use ldpmf_geometry::fiber::FiberError;
-use ldpmf_geometry::mesostructure::{GeometryError, Mesostructure};
+use ldpmf_geometry::fiber::{DistributionSpec, FiberError};
+use ldpmf_geometry::mesostructure::{GeometryError, Mesostructure, StageTimes, Summary};
 use ldpmf_geometry::mix::MixError;
 use ldpmf_geometry::packing::PackingError;
 use ldpmf_geometry::specimen::SpecimenError;
@@ -58,7 +58,7 @@ fn small_scenario_generates_same_files_with_one_and_two_threads() {
             out: out.clone(),
             threads: Some(threads),
             seed: None,
-            facets_csv: threads == 2,
+            facets_csv: true,
             no_vtu: false,
         })
         .unwrap();
@@ -79,35 +79,95 @@ fn small_scenario_generates_same_files_with_one_and_two_threads() {
         }
         outputs.push(out);
     }
-    for f in [
-        "nodes.csv",
-        "tetrahedra.csv",
-        "cells.csv",
-        "fibers.csv",
-        "crossings.csv",
-        "facets.vtu",
-    ] {
+    // Every file but summary.ron is deterministic: byte-identical with 1 and 2 threads.
+    let names = |dir: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let files = names(&outputs[0]);
+    assert_eq!(files, names(&outputs[1]), "different files written");
+    assert!(files.iter().any(|f| f == "facets.csv"));
+    for f in files.iter().filter(|f| *f != "summary.ron") {
+        assert!(
+            f.ends_with(".csv") || f.ends_with(".vtu") || f == "scenario.ron",
+            "unexpected output {f}: decide whether it is deterministic"
+        );
         let a = std::fs::read(outputs[0].join(f)).unwrap();
         let b = std::fs::read(outputs[1].join(f)).unwrap();
         assert!(a == b, "{f} differs between 1 and 2 threads");
     }
-    let hash = |dir: &Path| {
-        let text = std::fs::read_to_string(dir.join("summary.ron")).unwrap();
-        text.lines()
-            .find(|l| l.contains("content_hash"))
-            .unwrap()
-            .to_string()
-    };
-    assert_eq!(hash(&outputs[0]), hash(&outputs[1]));
+    // summary.ron: equal except the thread count and the stage timings.
+    let (s1, s2) = (read_summary(&outputs[0]), read_summary(&outputs[1]));
+    assert_eq!((s1.threads, s2.threads), (1, 2));
+    assert_eq!(s1.content_hash, s2.content_hash);
+    assert_eq!(s1.summary, s2.summary);
+    let hash = |dir: &Path| read_summary(dir).content_hash;
     // The written scenario reproduces the meso-structure.
     let again = Scenario::from_file(&outputs[0].join("scenario.ron")).unwrap();
     let m = Mesostructure::generate(&again.mesostructure_spec()).unwrap();
-    assert!(hash(&outputs[0]).contains(&format!("{:016x}", m.content_hash())));
+    assert_eq!(hash(&outputs[0]), format!("{:016x}", m.content_hash()));
     let nodes = std::fs::read_to_string(outputs[0].join("nodes.csv")).unwrap();
     assert_eq!(nodes.lines().count(), m.nodes.len() + 1);
     for o in outputs {
         std::fs::remove_dir_all(o).ok();
     }
+}
+
+/// `summary.ron` as written by `ldpmf generate`, with the stage timings zeroed (they are the
+/// only non-deterministic part besides the thread count).
+#[derive(Debug, serde::Deserialize)]
+struct SummaryFile {
+    content_hash: String,
+    threads: usize,
+    summary: Summary,
+}
+
+fn read_summary(dir: &Path) -> SummaryFile {
+    let text = std::fs::read_to_string(dir.join("summary.ron")).unwrap();
+    let mut s: SummaryFile = ron::from_str(&text).unwrap_or_else(|e| panic!("summary.ron: {e}"));
+    s.summary.times = StageTimes::default();
+    s
+}
+
+#[test]
+fn fiber_list_scenario_regenerates_from_written_scenario() {
+    // Given RELATIVE to the working directory (cargo runs tests in the package folder), with
+    // a fiber-list path relative to the scenario file: the copy in out/ must still find the
+    // list when read from out/ (its path is made absolute).
+    let scenario = PathBuf::from("../../data/scenarios/cube100_fiber_list.ron");
+    assert!(scenario.is_file(), "run from the package folder");
+    let out = temp_dir("fiber-list");
+    run(Args {
+        scenario,
+        out: out.clone(),
+        threads: Some(1),
+        seed: None,
+        facets_csv: false,
+        no_vtu: true,
+    })
+    .unwrap();
+    let written = read_summary(&out);
+    assert_eq!(written.summary.fibers, 12);
+    let again = Scenario::from_file(&out.join("scenario.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let list = match &again.fibers.as_ref().unwrap().distribution {
+        DistributionSpec::List { path } => path.clone(),
+        other => panic!("expected a List distribution, got {other:?}"),
+    };
+    assert!(list.is_absolute(), "{}", list.display());
+    assert_eq!(
+        list,
+        data("fibers_lists/example_cube100.csv")
+            .canonicalize()
+            .unwrap()
+    );
+    let m = Mesostructure::generate(&again.mesostructure_spec()).unwrap();
+    assert_eq!(written.content_hash, format!("{:016x}", m.content_hash()));
+    assert_eq!(m.fibers.len(), 12);
+    std::fs::remove_dir_all(out).ok();
 }
 
 fn bad(name: &str) -> ScenarioError {

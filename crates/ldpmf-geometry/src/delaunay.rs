@@ -13,6 +13,7 @@
 use nalgebra::Point3;
 
 use crate::specimen::Specimen;
+use crate::tessellation::volume_to_mean_edge_ratio;
 
 /// Errors of the tetrahedralization.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -125,23 +126,10 @@ pub struct Lattice {
     pub removed_outside: usize,
 }
 
-/// Default sliver ratio: a tetrahedron with 6 V / L_mean^3 at or below it counts as flat (a
+/// Default sliver ratio: a tetrahedron with 6 V / L_mean^3 ([`volume_to_mean_edge_ratio`]) at
+/// or below it counts as flat (a
 /// regular tetrahedron has 0.707; the symbolic perturbation's flat tetrahedra have ~1e-16).
 pub const DEFAULT_SLIVER_RATIO: f64 = 1e-10;
-
-/// 6 V / L_mean^3 of the tetrahedron (a, b, c, d): 0.707 for a regular one, 0 for a flat one.
-#[inline]
-pub fn shape_ratio(a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>, d: &Point3<f64>) -> f64 {
-    let v6 = (b - a).dot(&(c - a).cross(&(d - a))).abs();
-    let l = ((b - a).norm()
-        + (c - a).norm()
-        + (d - a).norm()
-        + (c - b).norm()
-        + (d - b).norm()
-        + (d - c).norm())
-        / 6.0;
-    v6 / (l * l * l)
-}
 
 /// Puts a positively oriented tetrahedron into canonical form: lowest node first, then the
 /// others in increasing order with the last two swapped if needed to keep the orientation.
@@ -187,7 +175,7 @@ pub fn specimen_lattice(
     let mut tetrahedra = Vec::with_capacity(all.len());
     for t in all {
         let [a, b, c, d] = t.map(|k| points[k]);
-        if shape_ratio(&a, &b, &c, &d) <= sliver_ratio {
+        if volume_to_mean_edge_ratio(&a, &b, &c, &d) <= sliver_ratio {
             removed_slivers += 1;
             continue;
         }

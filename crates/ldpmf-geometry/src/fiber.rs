@@ -185,13 +185,21 @@ impl FiberSpec {
         fiber_count(self.volume_fraction, volume, self.diameter, self.length)
     }
 
-    /// The same spec with relative file paths (the CSV of [`DistributionSpec::List`]) made
-    /// relative to `dir` (the directory of the scenario file).
+    /// The same spec with a relative file path (the CSV of [`DistributionSpec::List`]) taken
+    /// relative to `dir` (the directory of the scenario file) and made ABSOLUTE: canonicalized
+    /// when the file exists, else joined to the current directory (the later read then fails
+    /// naming that path). An absolute path does not depend on the working directory, so a
+    /// scenario written back out (`ldpmf generate`'s `out/scenario.ron`) can be read from
+    /// anywhere and regenerates the same meso-structure.
     pub fn with_base_dir(mut self, dir: &Path) -> FiberSpec {
         if let DistributionSpec::List { path } = &mut self.distribution
             && path.is_relative()
         {
-            *path = dir.join(&*path);
+            let joined = dir.join(&*path);
+            *path = joined
+                .canonicalize()
+                .or_else(|_| std::path::absolute(&joined))
+                .unwrap_or(joined);
         }
         self
     }

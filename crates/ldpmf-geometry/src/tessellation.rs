@@ -337,6 +337,51 @@ pub fn signed_tet_volume(
     (b - a).dot(&(c - a).cross(&(d - a))) / 6.0
 }
 
+/// Quality measure of the tetrahedron (a, b, c, d) against the MEAN edge length:
+/// 6 |V| / L_mean^3 (dimensionless; 0.707 for a regular tetrahedron, 0 for a flat one), V from
+/// [`signed_tet_volume`]. The Delaunay sliver filter uses it (formulation.md §1.4,
+/// [`crate::delaunay::DEFAULT_SLIVER_RATIO`]). Not the same number as
+/// [`volume_to_longest_edge_ratio`], which divides by the longest edge.
+#[inline]
+pub fn volume_to_mean_edge_ratio(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    c: &Point3<f64>,
+    d: &Point3<f64>,
+) -> f64 {
+    let v6 = 6.0 * signed_tet_volume(a, b, c, d).abs();
+    let l = ((b - a).norm()
+        + (c - a).norm()
+        + (d - a).norm()
+        + (c - b).norm()
+        + (d - b).norm()
+        + (d - c).norm())
+        / 6.0;
+    v6 / (l * l * l)
+}
+
+/// Quality measure of the tetrahedron (a, b, c, d) against the LONGEST edge:
+/// 6 |V| / L_max^3 (dimensionless; 0.707 for a regular tetrahedron, 0 for a flat one), V from
+/// [`signed_tet_volume`]. The FE end-zone tetrahedron (`ldpmf_assembly::fe::Tet4`) rejects
+/// elements below its threshold with it. Not the same number as
+/// [`volume_to_mean_edge_ratio`] (always <= it).
+#[inline]
+pub fn volume_to_longest_edge_ratio(
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    c: &Point3<f64>,
+    d: &Point3<f64>,
+) -> f64 {
+    let x = [a, b, c, d];
+    let mut longest: f64 = 0.0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            longest = longest.max((x[j] - x[i]).norm());
+        }
+    }
+    6.0 * signed_tet_volume(a, b, c, d).abs() / longest.powi(3)
+}
+
 /// Point pulled from `from` towards `x` by half of the distance between `from` and the sphere
 /// of radius `r` about `x`: from + u (|x - from| - r)/2, u = (x - from)/|x - from|.
 #[inline]

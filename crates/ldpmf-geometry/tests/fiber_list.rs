@@ -156,4 +156,22 @@ fn relative_list_path_is_resolved_against_the_scenario_directory() {
     let f = generate_fibers(&spec, &cube, &mut ChaCha8Rng::seed_from_u64(0)).unwrap();
     assert_eq!(f.len(), 12);
     assert!(cube.volume() > 0.0);
+    // The resolved path is absolute and canonical: it does not depend on the working directory.
+    let DistributionSpec::List { path } = &spec.distribution else {
+        panic!("a List distribution");
+    };
+    assert!(path.is_absolute(), "{}", path.display());
+    assert_eq!(
+        path,
+        &data("fibers_lists/example_cube100.csv")
+            .canonicalize()
+            .unwrap()
+    );
+    // A missing file still gets an absolute path (the read error then names it).
+    let missing = list_spec(PathBuf::from("no_such.csv"), InsidePolicy::Reject)
+        .with_base_dir(Path::new("relative/dir"));
+    let DistributionSpec::List { path } = &missing.distribution else {
+        panic!("a List distribution");
+    };
+    assert!(path.is_absolute() && path.ends_with("relative/dir/no_such.csv"));
 }

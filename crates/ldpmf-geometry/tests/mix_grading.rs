@@ -21,6 +21,20 @@ fn ks_statistic(sample: &[f64], cdf: impl Fn(f64) -> f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Fuller number CDF written independently of the crate from formulation.md §1.2: the
+/// sampler there is d = d0 [1 - P (1 - (d0/da)^q)]^(-1/q) with q = 3 - nF, whose inverse is
+/// F(d) = (1 - (d0/d)^q) / (1 - (d0/da)^q) for d0 <= d <= da (0 below d0, 1 above da).
+fn fuller_number_cdf_formulation(d: f64, d0: f64, da: f64, nf: f64) -> f64 {
+    if d <= d0 {
+        return 0.0;
+    }
+    if d >= da {
+        return 1.0;
+    }
+    let q = 3.0 - nf;
+    (1.0 - (d0 / d).powf(q)) / (1.0 - (d0 / da).powf(q))
+}
+
 /// Critical value of the one-sample KS test at 1 % (asymptotic, 1.628 / sqrt(n)).
 fn ks_critical_1pct(n: usize) -> f64 {
     1.628 / (n as f64).sqrt()
@@ -53,7 +67,16 @@ fn fuller_sizes_pass_ks_test_against_fuller_cdf() {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let d = draw_diameters(&mix.grading, target, &mut rng);
         assert!(d.len() > 1500, "{}", d.len());
-        let stat = ks_statistic(&d, |x| mix.grading.number_cdf(x));
+        let Grading::Fuller {
+            min_diameter_mm: d0,
+            max_diameter_mm: da,
+            exponent: nf,
+        } = mix.grading
+        else {
+            panic!("the paper mix is graded by a Fuller curve");
+        };
+        assert_eq!((d0, da, nf), (10.0, 22.0, 0.5));
+        let stat = ks_statistic(&d, |x| fuller_number_cdf_formulation(x, d0, da, nf));
         let crit = ks_critical_1pct(d.len());
         assert!(
             stat < crit,
@@ -196,7 +219,9 @@ proptest! {
         let g = Grading::Fuller { min_diameter_mm: d0, max_diameter_mm: d0 * ratio, exponent: nf };
         let d = g.sampler().diameter(u);
         prop_assert!(d >= d0 * (1.0 - 1e-12) && d <= d0 * ratio * (1.0 + 1e-12));
-        prop_assert!((g.number_cdf(d) - u).abs() < 1e-9);
+        prop_assert!((fuller_number_cdf_formulation(d, d0, d0 * ratio, nf) - u).abs() < 1e-9);
+        // The crate's own CDF agrees with the independent one.
+        prop_assert!((g.number_cdf(d) - fuller_number_cdf_formulation(d, d0, d0 * ratio, nf)).abs() < 1e-12);
     }
 
     #[test]

@@ -8,6 +8,7 @@ use tessellation_common as common;
 use ldpmf_geometry::tessellation::{
     Facet, TangentialFrame, TessellationError, TessellationOptions, apply_frames,
     default_tangential_frame, infer_d0, signed_tet_volume, tessellate, tet_volumes,
+    volume_to_longest_edge_ratio, volume_to_mean_edge_ratio,
 };
 use nalgebra::{Point3, Vector3};
 
@@ -235,4 +236,30 @@ fn tessellation_overlapping_spheres_overlap_sub_tets_tpb_notch_tip() {
     }
     assert!((oriented - v).abs() < 1e-12 * v, "{oriented} vs {v}");
     assert!(f.iter().all(|g| g.projected_area > 0.0));
+}
+
+#[test]
+fn tet_quality_ratios_mean_and_longest_edge() {
+    // Regular tetrahedron, unit edges: 6 V = 1/sqrt(2) and L_mean = L_max = 1.
+    let x = regular();
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((volume_to_mean_edge_ratio(&x[0], &x[1], &x[2], &x[3]) - r).abs() < 1e-12);
+    assert!((volume_to_longest_edge_ratio(&x[0], &x[1], &x[2], &x[3]) - r).abs() < 1e-12);
+    // Corner tetrahedron of the unit cube: 6 V = 1, edges 1, 1, 1, sqrt2, sqrt2, sqrt2.
+    let o = Point3::origin();
+    let (a, b, c) = (
+        Point3::new(1.0, 0.0, 0.0),
+        Point3::new(0.0, 1.0, 0.0),
+        Point3::new(0.0, 0.0, 1.0),
+    );
+    let mean = (3.0 + 3.0 * 2f64.sqrt()) / 6.0;
+    assert!((volume_to_mean_edge_ratio(&o, &a, &b, &c) - 1.0 / mean.powi(3)).abs() < 1e-12);
+    assert!((volume_to_longest_edge_ratio(&o, &a, &b, &c) - 2f64.powf(-1.5)).abs() < 1e-12);
+    // Orientation does not matter; a flat one gives 0.
+    assert_eq!(
+        volume_to_mean_edge_ratio(&o, &b, &a, &c),
+        volume_to_mean_edge_ratio(&o, &a, &b, &c)
+    );
+    let flat = Point3::new(1.0, 1.0, 0.0);
+    assert_eq!(volume_to_longest_edge_ratio(&o, &a, &b, &flat), 0.0);
 }

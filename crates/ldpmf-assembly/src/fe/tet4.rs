@@ -13,23 +13,24 @@
 //! γ = 2 ε. Node order of the 12-vectors and 12×12 matrices: node-major (u_0x, u_0y, u_0z, u_1x…).
 
 use super::{ElasticMaterial, FeError};
+use ldpmf_geometry::tessellation::{signed_tet_volume, volume_to_longest_edge_ratio};
 use nalgebra::{Matrix3, Point3, SMatrix, SymmetricEigen, Vector3};
 
-/// A symmetric second-order tensor (strain, –, or stress, MPa) by its six components; the
-/// shear entries are tensor components (ε_yz, not γ_yz).
+/// A symmetric second-order tensor by its six components: a strain (dimensionless, mm/mm) or
+/// a stress (MPa); the shear entries are tensor components (ε_yz, not γ_yz).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SymmetricTensor {
-    /// xx component.
+    /// xx component: MPa for a stress, dimensionless (mm/mm) for a strain.
     pub xx: f64,
-    /// yy component.
+    /// yy component: MPa for a stress, dimensionless (mm/mm) for a strain.
     pub yy: f64,
-    /// zz component.
+    /// zz component: MPa for a stress, dimensionless (mm/mm) for a strain.
     pub zz: f64,
-    /// yz component.
+    /// yz component: MPa for a stress, dimensionless (mm/mm) for a strain (tensor shear, not the engineering γ).
     pub yz: f64,
-    /// zx component.
+    /// zx component: MPa for a stress, dimensionless (mm/mm) for a strain (tensor shear, not the engineering γ).
     pub zx: f64,
-    /// xy component.
+    /// xy component: MPa for a stress, dimensionless (mm/mm) for a strain (tensor shear, not the engineering γ).
     pub xy: f64,
 }
 
@@ -137,8 +138,10 @@ pub struct Tet4 {
 }
 
 impl Tet4 {
-    /// Smallest accepted 6 V / L³ (L the longest edge); the regular tetrahedron has 0.707.
-    pub const MIN_SHAPE_RATIO: f64 = 1e-10;
+    /// Smallest accepted 6 |V| / L_max³ (L_max the longest edge,
+    /// [`volume_to_longest_edge_ratio`]; not the mean-edge sliver ratio of the Delaunay
+    /// filter); the regular tetrahedron has 0.707.
+    pub const MIN_LONGEST_EDGE_RATIO: f64 = 1e-10;
 
     /// Geometry of the tetrahedron with nodes `x` (mm); fails on a (nearly) flat one.
     /// `element` only names the element in the error.
@@ -146,19 +149,14 @@ impl Tet4 {
         let e1 = x[1] - x[0];
         let e2 = x[2] - x[0];
         let e3 = x[3] - x[0];
-        let det = e1.dot(&e2.cross(&e3));
-        let mut longest: f64 = 0.0;
-        for a in 0..4 {
-            for b in a + 1..4 {
-                longest = longest.max((x[b] - x[a]).norm());
-            }
-        }
-        let ratio = det.abs() / longest.powi(3);
-        if !ratio.is_finite() || ratio < Self::MIN_SHAPE_RATIO {
+        let volume = signed_tet_volume(&x[0], &x[1], &x[2], &x[3]);
+        let det = 6.0 * volume;
+        let ratio = volume_to_longest_edge_ratio(&x[0], &x[1], &x[2], &x[3]);
+        if !ratio.is_finite() || ratio < Self::MIN_LONGEST_EDGE_RATIO {
             return Err(FeError::DegenerateElement {
                 element,
                 nodes: x.map(|p| [p.x, p.y, p.z]),
-                volume_mm3: det.abs() / 6.0,
+                volume_mm3: volume.abs(),
                 ratio,
             });
         }
@@ -170,7 +168,7 @@ impl Tet4 {
         let g0 = -(g1 + g2 + g3);
         Ok(Self {
             origin: x[0],
-            volume: det.abs() / 6.0,
+            volume: volume.abs(),
             gradients: [g0, g1, g2, g3],
         })
     }

@@ -264,6 +264,8 @@ pub fn run(args: Args) -> crate::CliResult {
     let m = Mesostructure::generate_in_pool(&spec, threads)
         .map_err(|e| format!("scenario file {}: {e}", args.scenario.display()))?;
 
+    // A fiber-list path is absolute here (`Scenario::from_file`), so the copy can be re-read
+    // from `args.out` and regenerates the same content hash.
     let text = scenario.to_ron_string().map_err(|e| e.to_string())?;
     std::fs::write(args.out.join("scenario.ron"), text)
         .map_err(io_err(&args.out, "scenario.ron"))?;

@@ -88,9 +88,21 @@ pub enum SingleTetError {
         /// What is wrong.
         message: String,
     },
-    /// The tetrahedron is degenerate.
-    #[error(transparent)]
-    Tetrahedron(#[from] ldpmf_assembly::tetrahedron::TetrahedronError),
+    /// The case's tetrahedron is degenerate (its four nodes are nearly coplanar).
+    #[error(
+        "Workbench geometry in {dir}: the tetrahedron of nodes {nodes:?} (0-based rows of \
+         {nodes_file}) is unusable: {source}"
+    )]
+    Tetrahedron {
+        /// Case folder.
+        dir: PathBuf,
+        /// The Workbench nodes file the coordinates come from.
+        nodes_file: PathBuf,
+        /// The tetrahedron's node indices (0-based rows of `nodes_file`).
+        nodes: [usize; 4],
+        /// What is wrong with it (boxed: it holds the node coordinates).
+        source: Box<ldpmf_assembly::tetrahedron::TetrahedronError>,
+    },
     /// A case folder has no reference to compare with.
     #[error("{dir}: no reference file (abaqus_facets.csv, oas_facets.csv, chrono_facets.csv)")]
     NoReference {

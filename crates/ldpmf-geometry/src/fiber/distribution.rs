@@ -89,7 +89,8 @@ pub enum DistributionSpec {
     /// Fiber end points read from a CSV file (CT scan): [`FiberList`]. Count and lengths come
     /// from the file; `volume_fraction` and `length` of the spec are not used for placement.
     List {
-        /// The CSV file (relative to the scenario file, see [`super::FiberSpec::with_base_dir`]).
+        /// The CSV file (relative to the scenario file, made absolute by
+        /// [`super::FiberSpec::with_base_dir`]).
         path: PathBuf,
     },
 }

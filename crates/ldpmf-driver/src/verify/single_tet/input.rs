@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use ldpmf_assembly::kinematics::{FacetFrame, FacetGeometry, NodeDofs};
 use ldpmf_assembly::nalgebra::Vector3;
 use ldpmf_assembly::tetrahedron::Tetrahedron;
-use ldpmf_constitutive::matrix::{DEFAULT_KAPPA_C3, MatrixParams};
+use ldpmf_constitutive::matrix::{DEFAULT_KAPPA_C3, MatrixParams, MatrixParamsError};
 use ldpmf_geometry::tessellation::{FACET_NODE_I, FACET_NODE_J};
-use ldpmf_geometry::workbench::WorkbenchMesh;
+use ldpmf_geometry::workbench::{WorkbenchFile, WorkbenchMesh, find_prefix};
 
 use super::SingleTetError;
 use super::reference::read_text;
@@ -66,7 +66,15 @@ impl TetGeometry {
         };
         let tet_nodes = mesh.tets[0];
         let x = tet_nodes.map(|k| mesh.nodes[k]);
-        let tet = Tetrahedron::new(x)?;
+        let tet = Tetrahedron::new(x).map_err(|source| SingleTetError::Tetrahedron {
+            dir: dir.to_path_buf(),
+            nodes_file: find_prefix(dir).map_or_else(
+                |_| dir.to_path_buf(),
+                |prefix| WorkbenchFile::Nodes.path(dir, &prefix),
+            ),
+            nodes: tet_nodes,
+            source: Box::new(source),
+        })?;
         let mut facets = Vec::with_capacity(12);
         for (f, (row, (&a, &b))) in rows
             .iter()
@@ -207,14 +215,56 @@ pub fn read_params(path: &Path) -> Result<MatrixParams, SingleTetError> {
             fix: "use 0 (full LDPM law) or 1 (elastic)".into(),
         });
     };
-    params.validate().map_err(|e| SingleTetError::Param {
-        path: path.to_path_buf(),
-        name: e.field().unwrap_or("?").to_string(),
-        value: f64::NAN,
-        fix: e.to_string(),
+    params.validate().map_err(|e| {
+        let field = e.field().unwrap_or("?");
+        let name = PARAMS_CSV_NAMES
+            .iter()
+            .find(|(f, _)| *f == field)
+            .map_or_else(
+                || format!("{field} (ldpmf default, not a params.csv row)"),
+                |(_, csv)| (*csv).to_string(),
+            );
+        let value = match &e {
+            MatrixParamsError::InvalidValue { value, .. } => *value,
+            _ => values
+                .iter()
+                .find(|(n, _, _)| *n == name)
+                .map_or(f64::NAN, |(_, v, _)| *v),
+        };
+        SingleTetError::Param {
+            path: path.to_path_buf(),
+            name,
+            value,
+            fix: e.to_string(),
+        }
     })?;
     Ok(params)
 }
+
+/// The `params.csv` row that sets each [`MatrixParams`] field (the mapping of [`read_params`]),
+/// so that a [`MatrixParams::validate`] failure names the row the user must fix.
+const PARAMS_CSV_NAMES: [(&str, &str); 20] = [
+    ("density", "Density1"),
+    ("e0", "NormalModulus1"),
+    ("alpha", "Alpha1"),
+    ("sigma_t", "TensileStrength1"),
+    ("l_t", "TensileCharacteristicLength1"),
+    ("r_st", "ShearStrengthRatio1"),
+    ("n_t", "SofteningExponent1"),
+    ("sigma_c0", "CompressiveYieldingStrength1"),
+    ("h_c0_ratio", "InitialHardeningModulusRatio1"),
+    ("h_c1_ratio", "FinalHardeningModulusRatio1"),
+    ("kappa_c0", "TransitionalStrainRatio1"),
+    ("kappa_c1", "DeviatoricStrainThresholdRatio1"),
+    ("kappa_c2", "DeviatoricDamageParameter1"),
+    ("mu_0", "InitialFriction1"),
+    ("mu_inf", "AsymptoticFriction1"),
+    ("sigma_n0", "TransitionalStress1"),
+    ("e_d_ratio", "DensificationRatio1"),
+    ("beta", "VolumetricDeviatoricCoupling1"),
+    ("k_t", "TensileUnloading1"),
+    ("r_s", "ShearSoftening1"),
+];
 
 /// A piecewise-linear amplitude table of total time (Abaqus `*Amplitude`), held constant
 /// outside its range.
@@ -281,11 +331,14 @@ impl PrescribedMotion {
             }
             let c: Vec<&str> = line.split(',').map(str::trim).collect();
             let parse = |s: &str, what: &str| -> Result<f64, SingleTetError> {
-                s.parse().map_err(|_| SingleTetError::Parse {
-                    path: amplitude.to_path_buf(),
-                    line: k + 1,
-                    message: format!("{what} `{s}` is not a number"),
-                })
+                s.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| SingleTetError::Parse {
+                        path: amplitude.to_path_buf(),
+                        line: k + 1,
+                        message: format!("{what} `{s}` is not a finite number; write a number"),
+                    })
             };
             if c.len() != 3 {
                 return Err(SingleTetError::Parse {
@@ -343,8 +396,15 @@ impl PrescribedMotion {
                 "fixed" => {}
                 "prescribed" => {
                     let scale: f64 = c[3]
-                        .parse()
-                        .map_err(|_| err(format!("value `{}` is not a number", c[3])))?;
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| {
+                            err(format!(
+                                "value `{}` is not a finite number; write a number",
+                                c[3]
+                            ))
+                        })?;
                     let amplitude =
                         amplitudes
                             .iter()
