@@ -4,6 +4,8 @@
 //! kinematics of the facets (strains from the 6 DOFs of the two nodes), the facet's force and
 //! moment on both nodes, the volumetric strain of each tetrahedron (formulation.md §2).
 
+#![warn(missing_docs)]
+
 pub mod fe;
 pub mod kinematics;
 pub mod tetrahedron;

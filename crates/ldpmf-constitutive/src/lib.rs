@@ -14,6 +14,8 @@
 //!
 //! This crate is linked by downstream crates: it depends on no other crate of the workspace.
 
+#![warn(missing_docs)]
+
 pub mod bridging;
 pub mod fiber;
 pub mod frame;

@@ -4,6 +4,8 @@
 //! (`src/main.rs`). Each subcommand of `ldpmf` lives in [`commands`]; the verification runs
 //! that `cargo xtask verify …` and `cargo test` share live in [`verify`].
 
+#![warn(missing_docs)]
+
 pub mod commands;
 pub mod plot;
 pub mod scenario;

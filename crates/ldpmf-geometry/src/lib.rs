@@ -5,6 +5,8 @@
 //! masses and inertias, fibers and their facet crossings; readers for the Chrono/FreeCAD
 //! Workbench mesh files; VTU output for ParaView. Units: mm, tonne.
 
+#![warn(missing_docs)]
+
 pub mod cell;
 pub mod crossing;
 pub mod delaunay;
