@@ -60,6 +60,14 @@ fn tolerance(test: TestName) -> f64 {
 /// Runs one test.
 pub fn run(args: Args) -> crate::XResult {
     let test = TestName::parse(&args.test)?;
+    if let Some(dt) = args.target_dt
+        && !(dt.is_finite() && dt >= 0.0)
+    {
+        return Err(format!(
+            "--target-dt {dt}: must be a finite step >= 0 s (0 = physical masses, e.g. 2e-6)"
+        )
+        .into());
+    }
     std::fs::create_dir_all(&args.out)?;
     std::fs::create_dir_all(&args.docs)?;
     let t0 = std::time::Instant::now();
@@ -75,6 +83,8 @@ pub fn run(args: Args) -> crate::XResult {
     let results = args.data.join(test.dir()).join("results");
     let mut rows = Vec::new();
     let mut failed = Vec::new();
+    // Comparisons against the peers actually made (a run without any must not pass).
+    let mut made = 0usize;
     if test == TestName::FreeVibration {
         let modes = modal::natural_frequencies(&bench.model, &bench.constraints, 4)?;
         println!(
@@ -101,7 +111,7 @@ pub fn run(args: Args) -> crate::XResult {
                 println!("  peer {} {name}: {v:.1}", p.name);
             }
             let (lo, hi) = band(&vals);
-            check(&mut failed, test, name, lo, hi, ours, tolerance(test));
+            check(&mut failed, &mut made, test, name, lo, hi, ours, tolerance(test));
             rows.push(SummaryRow {
                 test: test.dir().into(),
                 quantity: name.into(),
@@ -113,7 +123,7 @@ pub fn run(args: Args) -> crate::XResult {
     } else {
         let scaling = match args.target_dt {
             Some(dt) if dt > 0.0 => MassScaling::TargetStep(dt),
-            Some(_) => MassScaling::None,
+            Some(_) => MassScaling::None, // 0 (negative/non-finite rejected above)
             None => default_mass_scaling(test),
         };
         let opts = RunOptions {
@@ -188,6 +198,11 @@ pub fn run(args: Args) -> crate::XResult {
             TestName::UniaxialStrain => {
                 for eps in [0.005, 0.01, 0.02, 0.03, 0.04] {
                     if eps > ours_end {
+                        failed.push(format!(
+                            "{} stress_at_strain_{eps}: not compared, our run ended at strain \
+                             {ours_end:.4} < {eps} (run to the deck's total time, no --end-time)",
+                            test.dir()
+                        ));
                         continue;
                     }
                     let vals: Vec<f64> = peer
@@ -197,7 +212,7 @@ pub fn run(args: Args) -> crate::XResult {
                     let (lo, hi) = band(&vals);
                     let o = peers::interpolate(&ours, eps).unwrap_or(f64::NAN);
                     let name = format!("stress_at_strain_{eps}_MPa");
-                    check(&mut failed, test, &name, lo, hi, o, 0.0);
+                    check(&mut failed, &mut made, test, &name, lo, hi, o, 0.0);
                     rows.push(SummaryRow {
                         test: test.dir().into(),
                         quantity: name,
@@ -219,6 +234,7 @@ pub fn run(args: Args) -> crate::XResult {
                 let o = peers::peak_abs(&ours);
                 check(
                     &mut failed,
+                    &mut made,
                     test,
                     "peak_stress_MPa",
                     lo,
@@ -274,6 +290,16 @@ pub fn run(args: Args) -> crate::XResult {
             peers_max: f64::NAN,
             ours: err_max,
         });
+        // Acceptance: energy balance error < 1 %.
+        if err_max.is_nan() || err_max >= 1.0 {
+            failed.push(format!(
+                "{} energy_error_max_percent: {err_max:.3} % is not below the acceptance 1 %",
+                test.dir()
+            ));
+        }
+    }
+    if made == 0 {
+        failed.push(format!("{}: no comparison with the peers was made", test.dir()));
     }
     let summary = args.out.join("crosscode-summary.csv");
     update_summary(&summary, &rows)?;
@@ -292,7 +318,27 @@ fn band(v: &[f64]) -> (f64, f64) {
     (lo, hi)
 }
 
-fn check(failed: &mut Vec<String>, test: TestName, q: &str, lo: f64, hi: f64, ours: f64, tol: f64) {
+#[allow(clippy::too_many_arguments)]
+fn check(
+    failed: &mut Vec<String>,
+    made: &mut usize,
+    test: TestName,
+    q: &str,
+    lo: f64,
+    hi: f64,
+    ours: f64,
+    tol: f64,
+) {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        println!("{} {q}: no peer value -> FAIL", test.dir());
+        failed.push(format!(
+            "{} {q}: no peer value to compare with (peer result files missing or without this \
+             quantity; check --data)",
+            test.dir()
+        ));
+        return;
+    }
+    *made += 1;
     let ok = ours >= lo * (1.0 - tol) && ours <= hi * (1.0 + tol);
     println!(
         "{} {q}: peers {lo:.4}..{hi:.4} (±{:.0} %), ours {ours:.4} -> {}",

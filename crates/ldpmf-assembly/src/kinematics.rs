@@ -20,7 +20,7 @@
 //! All geometry is the reference (undeformed) configuration, which is what the Abaqus VUEL of
 //! the cross-code benchmark does (`LargeDefFlag = .false.` in `VUEL_LDPM_v2.for`, 2020: A,
 //! ℓ and the frame are those of the facet file, and the strain is the sum of B Δq); see
-//! `docs/drafts/single_tet.md` for the check against the VUEL's facet strains.
+//! `docs/design/kinematics-and-single-tet.md` for the check against the VUEL's facet strains.
 //!
 //! The functions are small, pure and `#[inline]` on plain data (points, frames, DOF vectors) so
 //! that a structure-of-arrays sweep over all facets can call them without allocation.

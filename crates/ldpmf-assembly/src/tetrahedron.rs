@@ -6,7 +6,7 @@
 //! both volumes from the triple product, ε_V set to 0 when |V − V0| is below machine epsilon).
 //! Under the 20–33 % compressions of the single-tetrahedron suite the linearized form
 //! (trace of the small strain / 3) would differ by a factor up to 1.4; see
-//! `docs/drafts/single_tet.md`. Rotations of the nodes do not change V.
+//! `docs/design/kinematics-and-single-tet.md`. Rotations of the nodes do not change V.
 
 use ldpmf_geometry::tessellation::signed_tet_volume;
 use nalgebra::{Point3, Vector3};

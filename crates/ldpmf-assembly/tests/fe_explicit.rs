@@ -104,7 +104,7 @@ fn central_difference_stable_at_0_9_of_the_element_bound_and_conserves_energy() 
     assert!(e_max.is_finite());
     // ½ v_{n−1/2}·M v_{n+1/2} + ½ u_nᵀ K u_n is an exact invariant of the scheme for a linear
     // system, so only round-off remains (the mid-step average ½ |v̄|² oscillates by
-    // O((ω dt)²) instead: 1.3 % here, see docs/drafts/fe.md).
+    // O((ω dt)²) instead: 1.3 % here, see docs/design/fe-end-zones.md).
     assert!(drift < 1e-9, "energy varies by {drift:e}");
 }
 

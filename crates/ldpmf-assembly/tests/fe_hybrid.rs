@@ -328,7 +328,7 @@ fn hybrid_bar_axial_stretch_matches_serial_springs() {
         (p_left + p_right).abs() < 1e-9 * p_right.abs(),
         "{p_left} vs {p_right}"
     );
-    // Within 2 % of the serial-spring estimate (measured: -0.97 %, see docs/drafts/fe.md).
+    // Within 2 % of the serial-spring estimate (measured: -0.97 %, see docs/design/fe-end-zones.md).
     assert!(
         excess.abs() < 0.02,
         "hybrid {:+.3} % off the serial estimate",

@@ -291,6 +291,6 @@ fn single_tet_vuel_strain_replay_all_cases() {
     }
     println!("worst relative RMS {:.4} %", 100.0 * worst);
     // formulation.md §3 reports 0.9 % for a plain implementation; measured here 0.43 %
-    // (regular case 5), see docs/drafts/matrix.md.
+    // (regular case 5), see docs/design/matrix-law.md.
     assert!(worst < 0.005, "worst relative RMS {worst} exceeds 0.5 %");
 }

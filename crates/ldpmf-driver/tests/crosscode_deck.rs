@@ -11,9 +11,51 @@ fn dir(t: &str) -> std::path::PathBuf {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/crosscode")).join(t)
 }
 
+/// The excerpts leave out the large `nodes.inp` and `mechElems.inp` (data/crosscode/README.md).
+fn read_excerpt(d: &Path) -> Result<OasDeck, DeckError> {
+    OasDeck::read_allowing_missing(d, None, &["auxNodes.inp", "nodes.inp", "mechElems.inp"])
+}
+
+/// A deck in a temp folder with `master.inp` naming `functions.inp` (and `extra` files).
+fn tmp_deck(name: &str, functions: &str, extra_master: &str) -> std::path::PathBuf {
+    let tmp = std::env::temp_dir().join(name);
+    std::fs::create_dir_all(&tmp).unwrap();
+    std::fs::write(
+        tmp.join("master.inp"),
+        format!("Solver solver.inp\nFunctionFiles 1 functions.inp\n{extra_master}"),
+    )
+    .unwrap();
+    std::fs::write(tmp.join("solver.inp"), "X\ntime_step 1e-3\ntotal_time 1\n").unwrap();
+    std::fs::write(tmp.join("functions.inp"), functions).unwrap();
+    tmp
+}
+
+#[test]
+fn crosscode_deck_rejects_negative_count_nan_and_missing_file() {
+    let e = OasDeck::read(&tmp_deck("ldpmf_deck_neg", "PWLFunction -1 0 1\n", ""), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("functions.inp:1") && e.contains("`-1`"), "{e}");
+    let e = OasDeck::read(&tmp_deck("ldpmf_deck_nan", "PWLFunction 1 0 NaN\n", ""), None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("functions.inp:1") && e.contains("finite"), "{e}");
+    let e = OasDeck::read(
+        &tmp_deck(
+            "ldpmf_deck_missing",
+            "PWLFunction 1 0 1\n",
+            "MatFiles 1 materials.inp\n",
+        ),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("materials.inp") && e.contains("missing"), "{e}");
+}
+
 #[test]
 fn crosscode_deck_uniaxial_strain() {
-    let d = OasDeck::read(&dir("uniaxial-strain"), None).expect("deck");
+    let d = read_excerpt(&dir("uniaxial-strain")).expect("deck");
     assert_eq!(d.solver.time_step_s, 5e-4);
     assert_eq!(d.solver.total_time_s, 0.2);
     assert_eq!(d.governing.len(), 3);
@@ -57,7 +99,7 @@ fn crosscode_deck_uniaxial_strain() {
 
 #[test]
 fn crosscode_deck_dogbone_and_free_vibration() {
-    let d = OasDeck::read(&dir("dogbone"), None).expect("deck");
+    let d = read_excerpt(&dir("dogbone")).expect("deck");
     assert_eq!(d.plates.len(), 2);
     match d.plates[1].nodes {
         PlateNodes::Box { min, max } => {
@@ -70,7 +112,7 @@ fn crosscode_deck_dogbone_and_free_vibration() {
         n => panic!("{n:?}"),
     }
     assert!(!d.plates[1].dofs.rz && d.plates[1].dofs.ry);
-    let fv = OasDeck::read(&dir("free-vibration"), None).expect("deck");
+    let fv = read_excerpt(&dir("free-vibration")).expect("deck");
     assert_eq!(fv.governing.len(), 1); // the commented second MechDoF is skipped
     assert_eq!(fv.bcs[1].node, 346);
     assert_eq!(fv.bcs[1].load[0], Some(1));

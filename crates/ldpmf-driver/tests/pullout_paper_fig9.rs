@@ -1,7 +1,7 @@
 //! The paper's single-fiber figures (Jin et al. 2016, Fig. 9 and text; formulation.md §4.5),
 //! the same comparison as `cargo xtask verify pullout`. Fiber data: `data/fibers/` (paper
 //! Tables 1 and 4). Acceptance (issue #4): the SF opening at complete debonding and the SF
-//! load drop within 5 %; every other row is reported (docs/drafts/fiber.md).
+//! load drop within 5 %; every other row is reported (docs/design/fiber-law.md).
 
 use std::path::{Path, PathBuf};
 

@@ -12,7 +12,7 @@ use ldpmf_driver::verify::single_tet::{
 };
 
 /// Replay step for the tests, s: 4× the Abaqus increment (the measured effect on the worst
-/// rel_rms is below 0.001 percentage points, docs/drafts/single_tet.md).
+/// rel_rms is below 0.001 percentage points, docs/design/kinematics-and-single-tet.md).
 const TEST_STEP_S: f64 = 1e-4;
 
 fn data_root() -> PathBuf {

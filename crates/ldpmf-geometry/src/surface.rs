@@ -2,7 +2,7 @@
 //! faces) at a spacing of about d0 (formulation.md §1.4). In the tessellation a surface node
 //! has the fictitious diameter 1.1 d0.
 //!
-//! Design (see `docs/drafts/generation.md`): every plane face carries a structured grid whose
+//! Design (see `docs/design/generation.md`): every plane face carries a structured grid whose
 //! edge divisions are shared with the neighbouring faces, so the points of a prism are the
 //! boundary points of one rectilinear lattice. Two consequences matter for the Delaunay step:
 //! - the convex hull of the points of a prism is the prism itself, so the lattice volume is

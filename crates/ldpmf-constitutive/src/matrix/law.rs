@@ -1,7 +1,7 @@
 //! The facet update of the LDPM matrix law (formulation.md §3.1-3.3, §3.5).
 //!
 //! Details formulation.md leaves implicit follow the Abaqus VUEL of the Cusatis group
-//! (`umatLDPM`, 2020 version), read for understanding; see docs/drafts/matrix.md for the list
+//! (`umatLDPM`, 2020 version), read for understanding; see docs/design/matrix-law.md for the list
 //! of choices.
 
 use super::constants::FacetConstants;
@@ -91,7 +91,7 @@ fn running_max_of_sqrt(max: f64, norm2: f64) -> f64 {
 }
 
 /// One increment through one branch: tension-shear if `tension`, else compression-friction.
-/// Out of line on purpose: measured (docs/drafts/matrix.md, Performance) 10-15 % faster on
+/// Out of line on purpose: measured (docs/design/matrix-law.md, Performance) 10-15 % faster on
 /// the tension and compression bench paths than with `#[inline(always)]`.
 #[inline(never)]
 fn update_single(

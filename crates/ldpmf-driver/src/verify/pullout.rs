@@ -7,7 +7,7 @@
 //! the angle of that test. A *reading* fixes them: L_s = `short_fraction` L_f,
 //! L_l = L_f - L_s, fiber inclined by `angle_deg` to the facet normal in the (n, m) plane,
 //! opening along n. [`fit_reading`] scans readings and ranks them; [`PAPER_READING`] is the
-//! documented choice (see docs/drafts/fiber.md for the scan and why).
+//! documented choice (see docs/design/fiber-law.md for the scan and why).
 
 use ldpmf_constitutive::fiber::{
     CrossingGeometry, CrossingRegime, CrossingState, CrossingUpdate, FiberError, FiberLaw,
@@ -63,7 +63,7 @@ pub struct Reading {
 /// The reading used for the table: the crack crosses the fiber at 43 % of its length
 /// (L_s = 0.43 L_f, L_l = 0.57 L_f) and the fiber is inclined by 32.5 degrees to the crack
 /// normal. It is the best of the scan of [`fit_reading`] (RMS relative error 5.7 % on the
-/// six two-way numbers; a test checks that it stays the best); see docs/drafts/fiber.md.
+/// six two-way numbers; a test checks that it stays the best); see docs/design/fiber-law.md.
 /// No fiber parameter is tuned: Table 1/4 values only.
 pub const PAPER_READING: Reading = Reading {
     short_fraction: 0.43,

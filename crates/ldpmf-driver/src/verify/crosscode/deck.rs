@@ -46,10 +46,12 @@ pub enum DeckError {
         text: String,
     },
     /// A function is invalid.
-    #[error("{path}: {source}")]
+    #[error("{path}:{line}: {source}")]
     Function {
         /// File.
         path: PathBuf,
+        /// Line number (1-based) of the `PWLFunction`.
+        line: usize,
         /// Cause.
         source: ConstraintError,
     },
@@ -281,8 +283,28 @@ impl Lines {
 }
 
 fn num(lines: &Lines, line: usize, text: &str, tok: &str) -> Result<f64, DeckError> {
-    tok.parse::<f64>()
-        .map_err(|_| lines.err(line, text, format!("`{tok}` is not a number")))
+    let v = tok
+        .parse::<f64>()
+        .map_err(|_| lines.err(line, text, format!("`{tok}` is not a number")))?;
+    if !v.is_finite() {
+        return Err(lines.err(
+            line,
+            text,
+            format!("`{tok}` is not a finite number; write a finite value"),
+        ));
+    }
+    Ok(v)
+}
+
+/// A count or a 0-based index: a non-negative integer.
+fn index(lines: &Lines, line: usize, text: &str, tok: &str) -> Result<usize, DeckError> {
+    tok.parse::<usize>().map_err(|_| {
+        lines.err(
+            line,
+            text,
+            format!("`{tok}` is not a non-negative integer (a count or an index)"),
+        )
+    })
 }
 
 fn int(lines: &Lines, line: usize, text: &str, tok: &str) -> Result<i64, DeckError> {
@@ -392,8 +414,19 @@ fn key_values(
 impl OasDeck {
     /// Reads the deck in `dir` (an `oas_input` folder). Files `master.inp` names but that are
     /// absent are looked up in `fallback` (uc-free and free-vibration share the uc-fixed
-    /// `nodes.inp`/`mechElems.inp`, README "Shared files"); missing `auxNodes.inp` is expected.
+    /// `nodes.inp`/`mechElems.inp`, README "Shared files"); only `auxNodes.inp` may be missing
+    /// (benchmark README), any other missing file is a [`DeckError::Io`] naming it.
     pub fn read(dir: &Path, fallback: Option<&Path>) -> Result<Self, DeckError> {
+        Self::read_allowing_missing(dir, fallback, &["auxNodes.inp"])
+    }
+
+    /// As [`OasDeck::read`], but the files in `optional` may be missing too (used on the
+    /// excerpts in `data/crosscode/`, which leave out the large `nodes.inp`/`mechElems.inp`).
+    pub fn read_allowing_missing(
+        dir: &Path,
+        fallback: Option<&Path>,
+        optional: &[&str],
+    ) -> Result<Self, DeckError> {
         let master = Lines::read(&dir.join("master.inp"))?;
         let mut deck = OasDeck {
             dir: dir.to_path_buf(),
@@ -417,7 +450,23 @@ impl OasDeck {
                 _ => Vec::new(),
             };
             for f in files {
-                let Some(path) = find(f) else { continue };
+                let Some(path) = find(f) else {
+                    if optional.contains(&f) {
+                        continue;
+                    }
+                    return Err(DeckError::Io {
+                        path: dir.join(f),
+                        source: std::io::Error::new(
+                            std::io::ErrorKind::NotFound,
+                            format!(
+                                "named in master.inp but missing here{}",
+                                fallback
+                                    .map(|p| format!(" and in {}", p.display()))
+                                    .unwrap_or_default()
+                            ),
+                        ),
+                    });
+                };
                 let lines = Lines::read(&path)?;
                 match f {
                     "solver.inp" => deck.read_solver(&lines)?,
@@ -479,7 +528,7 @@ impl OasDeck {
             let t: Vec<&str> = text.split_whitespace().collect();
             if t[0] == "LDPMTetra" {
                 let last = t.last().copied().unwrap_or("");
-                self.tet_materials.push(int(l, *line, text, last)? as usize);
+                self.tet_materials.push(index(l, *line, text, last)?);
             }
         }
         Ok(())
@@ -498,14 +547,21 @@ impl OasDeck {
     fn read_fe_elems(&mut self, l: &Lines) -> Result<(), DeckError> {
         for (line, text) in &l.rows {
             let t: Vec<&str> = text.split_whitespace().collect();
-            if t[0] == "MechanicalTet" && t.len() >= 6 {
+            if t[0] == "MechanicalTet" {
+                if t.len() < 6 {
+                    return Err(l.err(
+                        *line,
+                        text,
+                        "MechanicalTet needs 4 node indices and a material index",
+                    ));
+                }
                 let mut n = [0usize; 4];
                 for (j, x) in n.iter_mut().enumerate() {
-                    *x = int(l, *line, text, t[1 + j])? as usize;
+                    *x = index(l, *line, text, t[1 + j])?;
                 }
                 self.fe_tets.push(FeTet {
                     nodes: n,
-                    material: int(l, *line, text, t[5])? as usize,
+                    material: index(l, *line, text, t[5])?,
                 });
             }
         }
@@ -515,10 +571,17 @@ impl OasDeck {
     fn read_hanging(&mut self, l: &Lines) -> Result<(), DeckError> {
         for (line, text) in &l.rows {
             let t: Vec<&str> = text.split_whitespace().collect();
-            if t[0] == "MechHangingNode" && t.len() >= 3 {
+            if t[0] == "MechHangingNode" {
+                if t.len() < 3 {
+                    return Err(l.err(
+                        *line,
+                        text,
+                        "MechHangingNode needs a node index and an element index",
+                    ));
+                }
                 self.hanging.push((
-                    int(l, *line, text, t[1])? as usize,
-                    int(l, *line, text, t[2])? as usize,
+                    index(l, *line, text, t[1])?,
+                    index(l, *line, text, t[2])?,
                 ));
             }
         }
@@ -576,9 +639,23 @@ impl OasDeck {
         for (line, text) in &l.rows {
             let t: Vec<&str> = text.split_whitespace().collect();
             match t[0] {
-                "RigidPlate" if t.len() >= 5 => {
-                    let g = int(l, *line, text, t[1])? as usize;
-                    let r = int(l, *line, text, t[4])? as usize;
+                "RigidPlate" | "CoordRigidPlate"
+                    if t.len() < if t[0] == "RigidPlate" { 5 } else { 8 } =>
+                {
+                    return Err(l.err(
+                        *line,
+                        text,
+                        if t[0] == "RigidPlate" {
+                            "RigidPlate needs `RigidPlate <gov> inside|outside region <k>`"
+                        } else {
+                            "CoordRigidPlate needs a governing node and 6 box coordinates \
+                             (xmin xmax ymin ymax zmin zmax, m)"
+                        },
+                    ));
+                }
+                "RigidPlate" => {
+                    let g = index(l, *line, text, t[1])?;
+                    let r = index(l, *line, text, t[4])?;
                     let nodes = match t[2] {
                         "inside" => PlateNodes::Inside(r),
                         "outside" => PlateNodes::Outside(r),
@@ -596,8 +673,8 @@ impl OasDeck {
                         dofs: dirs(l, *line, text, &t)?,
                     });
                 }
-                "CoordRigidPlate" if t.len() >= 8 => {
-                    let g = int(l, *line, text, t[1])? as usize;
+                "CoordRigidPlate" => {
+                    let g = index(l, *line, text, t[1])?;
                     let v: Vec<f64> = t[2..8]
                         .iter()
                         .map(|s| num(l, *line, text, s).map(|x| x * M_TO_MM))
@@ -628,7 +705,7 @@ impl OasDeck {
             }
             let f = |k: usize| -> Result<Option<usize>, DeckError> {
                 let v = int(l, *line, text, t[k])?;
-                Ok((v >= 0).then_some(v as usize))
+                Ok(usize::try_from(v).ok()) // negative = no function
             };
             let mut kin = [None; 6];
             let mut st = [None; 6];
@@ -637,7 +714,7 @@ impl OasDeck {
                 st[j] = f(8 + j)?;
             }
             self.bcs.push(NodalBc {
-                node: int(l, *line, text, t[1])? as usize,
+                node: index(l, *line, text, t[1])?,
                 kinematic: kin,
                 load: st,
             });
@@ -651,8 +728,9 @@ impl OasDeck {
             if t[0] != "PWLFunction" {
                 continue;
             }
-            let n = int(l, *line, text, t.get(1).copied().unwrap_or(""))? as usize;
-            if t.len() < 2 + 2 * n {
+            let n = index(l, *line, text, t.get(1).copied().unwrap_or(""))?;
+            let needed = n.checked_mul(2).and_then(|m| m.checked_add(2));
+            if needed.is_none_or(|m| t.len() < m) {
                 return Err(l.err(
                     *line,
                     text,
@@ -668,6 +746,7 @@ impl OasDeck {
                 PiecewiseLinear::new(idx, v[..n].to_vec(), v[n..].to_vec()).map_err(|source| {
                     DeckError::Function {
                         path: l.path.clone(),
+                        line: *line,
                         source,
                     }
                 })?;
@@ -702,6 +781,15 @@ impl OasDeck {
                 },
                 o => return Err(l.err(*line, text, format!("unknown material `{o}`"))),
             };
+            if let DeckMaterial::Ldpm(p) | DeckMaterial::ElasticLattice(p) = &m {
+                p.validate().map_err(|e| {
+                    l.err(
+                        *line,
+                        text,
+                        format!("invalid LDPM parameters (converted to mm/N/MPa/t): {e}"),
+                    )
+                })?;
+            }
             self.materials.push(m);
         }
         Ok(())
@@ -710,22 +798,44 @@ impl OasDeck {
     fn read_exporters(&mut self, l: &Lines) -> Result<(), DeckError> {
         for (line, text) in &l.rows {
             let t: Vec<&str> = text.split_whitespace().collect();
+            let is_gauge = matches!(t[0], "DoFGauge" | "ForceGauge" | "DisplacementGauge");
+            if is_gauge && t.len() < 4 {
+                return Err(l.err(
+                    *line,
+                    text,
+                    format!("{} needs at least `<response> <name> <dof>`", t[0]),
+                ));
+            }
             if t.len() < 4 || t[1] != "glob_response" {
                 continue;
             }
             let name = t[2].to_string();
             let kind = match t[0] {
-                "DoFGauge" | "ForceGauge" if t.len() >= 6 => {
+                "DoFGauge" | "ForceGauge" if t.len() < 6 => {
+                    return Err(l.err(
+                        *line,
+                        text,
+                        format!("{} needs `glob_response <name> <dof> node <index>`", t[0]),
+                    ));
+                }
+                "DisplacementGauge" if t.len() < 10 => {
+                    return Err(l.err(
+                        *line,
+                        text,
+                        "DisplacementGauge needs `glob_response <name> <dof>` and two points (m)",
+                    ));
+                }
+                "DoFGauge" | "ForceGauge" => {
                     let dof = dof_of(t[3])
                         .ok_or_else(|| l.err(*line, text, format!("unknown DOF `{}`", t[3])))?;
-                    let node = int(l, *line, text, t[5])? as usize;
+                    let node = index(l, *line, text, t[5])?;
                     if t[0] == "DoFGauge" {
                         GaugeKind::Dof { node, dof }
                     } else {
                         GaugeKind::Force { node, dof }
                     }
                 }
-                "DisplacementGauge" if t.len() >= 10 => GaugeKind::Relative {
+                "DisplacementGauge" => GaugeKind::Relative {
                     dof: dof_of(t[3])
                         .ok_or_else(|| l.err(*line, text, format!("unknown DOF `{}`", t[3])))?,
                     a: point_mm(l, *line, text, &t[4..7])?,

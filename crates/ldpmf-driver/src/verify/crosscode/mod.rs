@@ -125,7 +125,26 @@ impl Benchmark {
             )
             .into());
         }
-        let material = deck.tet_materials.first().copied().unwrap_or(0);
+        let Some(&material) = deck.tet_materials.first() else {
+            return Err(format!(
+                "{}/mechElems.inp: no LDPMTetra element found; the deck needs the LDPM tets",
+                deck_dir.display()
+            )
+            .into());
+        };
+        if let Some((k, &other)) = deck
+            .tet_materials
+            .iter()
+            .enumerate()
+            .find(|&(_, &m)| m != material)
+        {
+            return Err(format!(
+                "{}/mechElems.inp: LDPMTetra {k} uses material {other} but the first uses \
+                 {material}; this runner supports one material for all LDPM tets",
+                deck_dir.display()
+            )
+            .into());
+        }
         let params: MatrixParams = match deck.materials.get(material) {
             Some(DeckMaterial::Ldpm(p)) | Some(DeckMaterial::ElasticLattice(p)) => (**p).clone(),
             _ => {
@@ -137,7 +156,13 @@ impl Benchmark {
                 .into());
             }
         };
-        let model = Model::new(&mesh.nodes, &mesh.tets, &facets, params)?;
+        let model = Model::new(&mesh.nodes, &mesh.tets, &facets, params).map_err(|e| {
+            format!(
+                "{}: cannot build the model from the mesh in {}: {e}",
+                deck_dir.display(),
+                mesh_dir.display()
+            )
+        })?;
         let first_governing = mesh.nodes.len() + 36 * mesh.tets.len();
         let constraints = constraints_of(&deck, &mesh.nodes, first_governing, &deck_dir)?;
         Ok(Self {
@@ -257,7 +282,13 @@ fn constraints_of(
             }
         }
     }
-    Ok(Constraints::new(spec, nodes)?)
+    Constraints::new(spec, nodes).map_err(|e| {
+        format!(
+            "{}: constraints/BCs of the deck (constraint.inp, mechBC.inp, functions.inp): {e}",
+            deck_dir.display()
+        )
+        .into()
+    })
 }
 
 /// Options of an explicit benchmark run.
@@ -273,6 +304,39 @@ pub struct RunOptions {
     pub end_time: Option<f64>,
     /// Output interval, s.
     pub output_every: f64,
+}
+
+/// An invalid [`RunOptions`] field.
+#[derive(Debug, thiserror::Error)]
+pub enum RunOptionsError {
+    /// `output_every` is not a positive finite time.
+    #[error("RunOptions.output_every = {0} s: must be a finite time > 0 s (e.g. 1e-4)")]
+    OutputEvery(f64),
+    /// A snapshot time is not finite or the list is not ascending.
+    #[error(
+        "RunOptions.snapshots[{index}] = {value} s: snapshot times must be finite and ascending"
+    )]
+    Snapshot {
+        /// Position in the list.
+        index: usize,
+        /// The bad time, s.
+        value: f64,
+    },
+}
+
+impl RunOptions {
+    /// Checks `output_every > 0` (finite) and that `snapshots` are finite and ascending.
+    pub fn validate(&self) -> Result<(), RunOptionsError> {
+        if !(self.output_every.is_finite() && self.output_every > 0.0) {
+            return Err(RunOptionsError::OutputEvery(self.output_every));
+        }
+        for (k, &t) in self.snapshots.iter().enumerate() {
+            if !t.is_finite() || (k > 0 && t < self.snapshots[k - 1]) {
+                return Err(RunOptionsError::Snapshot { index: k, value: t });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Result of an explicit run.
@@ -298,6 +362,7 @@ impl Benchmark {
     /// Runs the deck with the explicit solver; the history has `time_s`, every deck gauge (mm,
     /// N, rad, N mm) and the energies (N mm = mJ).
     pub fn run_explicit(&mut self, opts: &RunOptions) -> Result<RunResult, CrossError> {
+        opts.validate()?;
         let mut solver = ExplicitSolver::new(&self.model, &self.constraints, &opts.explicit)?;
         let end = opts.end_time.unwrap_or(self.deck.solver.total_time_s);
         let mut cols = vec!["time_s".to_string()];

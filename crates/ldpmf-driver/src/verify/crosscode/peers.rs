@@ -14,7 +14,7 @@ pub struct PeerCurve {
     pub path: PathBuf,
     /// Column names.
     pub columns: Vec<String>,
-    /// Rows (values; `nan` where unparsable).
+    /// Rows (values; NaN where the file writes `nan`, README "unavailable value").
     pub rows: Vec<Vec<f64>>,
 }
 
@@ -37,11 +37,40 @@ impl PeerCurve {
     }
 }
 
+/// Errors reading the peers' result files.
+#[derive(Debug, thiserror::Error)]
+pub enum PeersError {
+    /// Folder or file unreadable.
+    #[error("{path}: cannot read: {source} (is --data the benchmark folder?)")]
+    Io {
+        /// Folder or file.
+        path: PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A cell is neither a number nor `nan`.
+    #[error("{path}:{line}: column {column}: `{cell}` is not a number (or `nan`)")]
+    Parse {
+        /// File.
+        path: PathBuf,
+        /// Line number (1-based, the header is line 1).
+        line: usize,
+        /// Column (1-based).
+        column: usize,
+        /// The cell.
+        cell: String,
+    },
+}
+
 /// Reads every `<dir>/*<suffix>` (e.g. `_data.txt`, `_FFT_data.txt`) except `*_iteration_data.txt`,
 /// sorted by name.
-pub fn read_peers(dir: &Path, suffix: &str) -> Result<Vec<PeerCurve>, std::io::Error> {
+pub fn read_peers(dir: &Path, suffix: &str) -> Result<Vec<PeerCurve>, PeersError> {
     let mut out = Vec::new();
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| PeersError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     entries.sort();
@@ -58,22 +87,41 @@ pub fn read_peers(dir: &Path, suffix: &str) -> Result<Vec<PeerCurve>, std::io::E
         if stem.contains('_') {
             continue;
         }
-        let text = std::fs::read_to_string(&path)?;
-        let mut lines = text.lines();
+        let text = std::fs::read_to_string(&path).map_err(|source| PeersError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let mut lines = text.lines().enumerate();
         let columns = lines
             .next()
+            .map(|(_, l)| l)
             .unwrap_or("")
             .split(',')
             .map(|s| s.trim().to_string())
             .collect();
         let rows = lines
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| {
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(k, l)| {
                 l.split(',')
-                    .map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN))
-                    .collect()
+                    .enumerate()
+                    .map(|(c, s)| {
+                        let s = s.trim();
+                        // `nan` marks an unavailable value (benchmark README, file format); the
+                        // odd time columns (README "Odd time columns") are numeric, only
+                        // non-increasing, and are kept as they are.
+                        if s.eq_ignore_ascii_case("nan") {
+                            return Ok(f64::NAN);
+                        }
+                        s.parse::<f64>().map_err(|_| PeersError::Parse {
+                            path: path.clone(),
+                            line: k + 1,
+                            column: c + 1,
+                            cell: s.to_string(),
+                        })
+                    })
+                    .collect::<Result<Vec<f64>, _>>()
             })
-            .collect();
+            .collect::<Result<Vec<_>, _>>()?;
         out.push(PeerCurve {
             name: stem.to_string(),
             path,
