@@ -111,7 +111,16 @@ pub fn run(args: Args) -> crate::XResult {
                 println!("  peer {} {name}: {v:.1}", p.name);
             }
             let (lo, hi) = band(&vals);
-            check(&mut failed, &mut made, test, name, lo, hi, ours, tolerance(test));
+            check(
+                &mut failed,
+                &mut made,
+                test,
+                name,
+                lo,
+                hi,
+                ours,
+                tolerance(test),
+            );
             rows.push(SummaryRow {
                 test: test.dir().into(),
                 quantity: name.into(),
@@ -299,7 +308,10 @@ pub fn run(args: Args) -> crate::XResult {
         }
     }
     if made == 0 {
-        failed.push(format!("{}: no comparison with the peers was made", test.dir()));
+        failed.push(format!(
+            "{}: no comparison with the peers was made",
+            test.dir()
+        ));
     }
     let summary = args.out.join("crosscode-summary.csv");
     update_summary(&summary, &rows)?;

@@ -32,13 +32,19 @@ fn tmp_deck(name: &str, functions: &str, extra_master: &str) -> std::path::PathB
 
 #[test]
 fn crosscode_deck_rejects_negative_count_nan_and_missing_file() {
-    let e = OasDeck::read(&tmp_deck("ldpmf_deck_neg", "PWLFunction -1 0 1\n", ""), None)
-        .unwrap_err()
-        .to_string();
+    let e = OasDeck::read(
+        &tmp_deck("ldpmf_deck_neg", "PWLFunction -1 0 1\n", ""),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("functions.inp:1") && e.contains("`-1`"), "{e}");
-    let e = OasDeck::read(&tmp_deck("ldpmf_deck_nan", "PWLFunction 1 0 NaN\n", ""), None)
-        .unwrap_err()
-        .to_string();
+    let e = OasDeck::read(
+        &tmp_deck("ldpmf_deck_nan", "PWLFunction 1 0 NaN\n", ""),
+        None,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("functions.inp:1") && e.contains("finite"), "{e}");
     let e = OasDeck::read(
         &tmp_deck(

@@ -106,7 +106,12 @@ fn explicit_single_tet_case3_matches_quasistatic_replay() {
         VolumetricMeasure::Finite,
     );
     let mut k = 0;
-    while k < samples.len() {
+    // Bounded: a sample time missed by the float window fails below instead of looping forever.
+    let max_steps = (samples[samples.len() - 1] / dt).ceil() as usize + 10;
+    for _ in 0..max_steps {
+        if k == samples.len() {
+            break;
+        }
         s.step(&mut model, &cons).unwrap();
         // Stresses at t_n are those of the sweep at u_n (the step's start).
         if (s.time - dt - samples[k]).abs() < 0.5 * dt {
@@ -130,6 +135,12 @@ fn explicit_single_tet_case3_matches_quasistatic_replay() {
             k += 1;
         }
     }
+    assert_eq!(
+        k,
+        samples.len(),
+        "sample time {} not reached within {max_steps} steps of {dt} s",
+        samples.get(k).copied().unwrap_or(f64::NAN)
+    );
 }
 
 /// Elastic cantilever (bottom face tied to a fixed plate), a corner force ramped up and
@@ -369,7 +380,7 @@ fn explicit_short_compression_matches_static_elastic() {
 
 /// Generated elastic cube with the paper's E0 = 51000 MPa, α = 0.25 in uniaxial stress
 /// (frictionless platens): E and ν against paper Eq. 1–2 (33.0 GPa, 0.176). A 50 mm cube of
-/// 6–12 mm particles is coarse; the xtask (`docs/drafts/explicit.md`) reports a larger one.
+/// 6–12 mm particles is coarse; the xtask (`docs/design/explicit-and-crosscode.md`) reports a larger one.
 /// The tolerance (10 % on E, 0.03 on ν) is the reported spread over seeds, not a target.
 #[test]
 fn elastic_cube_paper_eq1_2() {
@@ -388,15 +399,21 @@ fn elastic_cube_paper_eq1_2() {
     );
     assert!((r.e_theory_mpa - 33000.0).abs() < 100.0);
     assert!((r.e_mpa / r.e_theory_mpa - 1.0).abs() < 0.10);
+    // ν is measured about 7 % low (0.155 here, 0.163–0.164 on the 100 mm cubes, against 0.1765):
+    // it comes from the mean lateral displacement of the side-face nodes, which sit in the
+    // 1.1 d0 boundary layer, not from the interior (docs/verification.md). So ν is only
+    // checked loosely here and only reported on the 100 mm cubes.
     assert!((r.nu - r.nu_theory).abs() < 0.03);
 }
 
-/// The same on a 100 mm cube with the paper's mix air content (slower; run with
-/// `cargo test -p ldpmf-driver --test crosscode_explicit -- --ignored --nocapture`); the numbers
-/// are reported in docs/drafts/explicit.md. Asserts only the Eq. 1–2 values themselves and
-/// prints the comparison.
+/// The same on a 100 mm cube with the paper's mix air content, seeds 31–33 (about 4 s for the
+/// three in the test profile; `-- --nocapture` prints the numbers); the numbers are reported in docs/verification.md. Asserts the simulated E against Eq. 1–2 within 2 %
+/// (measured −0.1 … −1.2 % on seeds 31–33): with 6–12 mm particles the 100 mm cube is about
+/// 10 particles per edge, and the discreteness/boundary-layer deviation of a lattice of that
+/// size from its continuum limit (Eq. 1–2) is expected at the 1–2 % level (the 50 mm cube,
+/// 5 particles per edge, is +3.8 %). ν is only reported: it is measured ~7 % low from the
+/// side-face (boundary-layer) nodes, see `elastic_cube_paper_eq1_2`.
 #[test]
-#[ignore = "slow (generation of a 100 mm cube); numbers in docs/drafts/explicit.md"]
 fn elastic_cube_100mm_paper_eq1_2() {
     for seed in [31, 32, 33] {
         let spec = MesostructureSpec {
@@ -433,6 +450,14 @@ fn elastic_cube_100mm_paper_eq1_2() {
             r.nu_theory
         );
         assert!((r.e_theory_mpa - 33000.0).abs() < 100.0);
+        let rel = r.e_mpa / r.e_theory_mpa - 1.0;
+        assert!(
+            rel.abs() < 0.02,
+            "seed {seed}: E = {:.0} MPa is {:+.2} % from Eq. 1-2 ({:.0} MPa); tolerance 2 %",
+            r.e_mpa,
+            100.0 * rel,
+            r.e_theory_mpa
+        );
     }
 }
 

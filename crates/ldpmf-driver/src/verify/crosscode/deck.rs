@@ -579,10 +579,8 @@ impl OasDeck {
                         "MechHangingNode needs a node index and an element index",
                     ));
                 }
-                self.hanging.push((
-                    index(l, *line, text, t[1])?,
-                    index(l, *line, text, t[2])?,
-                ));
+                self.hanging
+                    .push((index(l, *line, text, t[1])?, index(l, *line, text, t[2])?));
             }
         }
         Ok(())
