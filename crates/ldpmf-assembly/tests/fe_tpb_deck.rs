@@ -4,7 +4,7 @@
 //!
 //! `tpb_oas_hanging_nodes_in_named_elements` uses the trimmed copy in `tests/fe_data/` (runs
 //! everywhere). `tpb_oas_full_fe_block` reads the whole FE block from the benchmark suite
-//! (`$LDPMF_CROSSCODE_DIR`, default `/work/shared/benchmarks/ldpm-crosscode`) and is ignored by
+//! (`$LDPMF_CROSSCODE_DIR`, default `../shared/benchmarks/ldpm-crosscode` beside the checkout) and is ignored by
 //! default: `cargo test -p ldpmf-assembly --release --test fe_tpb_deck -- --ignored --nocapture`.
 
 use ldpmf_assembly::fe::{ElasticMaterial, FeElement, FeMesh, TieOptions, TieSet};
@@ -162,7 +162,10 @@ fn thread_cpu_seconds() -> f64 {
 fn crosscode_dir() -> PathBuf {
     std::env::var_os("LDPMF_CROSSCODE_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/work/shared/benchmarks/ldpm-crosscode"))
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../../shared/benchmarks/ldpm-crosscode")
+        })
 }
 
 #[test]

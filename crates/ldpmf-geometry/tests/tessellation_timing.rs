@@ -1,5 +1,5 @@
 //! Timing of the tessellation on a benchmark specimen mesh (ignored by default; needs the
-//! cross-code benchmark at `/work/shared/benchmarks/ldpm-crosscode` or `$LDPM_CROSSCODE`).
+//! cross-code benchmark at `../shared/benchmarks/ldpm-crosscode` beside the checkout or `$LDPMF_CROSSCODE_DIR`).
 //! Run: `cargo test --release -p ldpmf-geometry --test tessellation_timing -- --ignored --nocapture`.
 
 mod tessellation_common;
@@ -14,9 +14,12 @@ use ldpmf_geometry::workbench::WorkbenchMesh;
 #[test]
 #[ignore = "needs the benchmark meshes; timing only"]
 fn tessellation_timing_tpb_mesh() {
-    let root = std::env::var("LDPM_CROSSCODE")
+    let root = std::env::var_os("LDPMF_CROSSCODE_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|_| PathBuf::from("/work/shared/benchmarks/ldpm-crosscode"));
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../../../shared/benchmarks/ldpm-crosscode")
+        });
     let mesh = WorkbenchMesh::read_dir(&root.join("tpb/mesh")).unwrap();
     let options = TessellationOptions::from_diameters(&mesh.diameters).unwrap();
     for threads in [1, 2] {
