@@ -5,7 +5,10 @@
 
 use clap::{Parser, Subcommand};
 
+mod bench_beams;
 mod bench_geometry;
+mod bench_panels;
+mod bench_report;
 mod verify_crosscode;
 mod verify_pullout;
 mod verify_single_tet;
@@ -30,6 +33,12 @@ enum Command {
     },
     /// Timing of meso-structure generation (EN 14651 beam, round panels).
     BenchGeometry(bench_geometry::Args),
+    /// The paper's EN 14651 campaign (5 mixes x 7 seeds; Tables 5-7, Fig. 6) into
+    /// docs/validation/paper-beams.md (`--quick`: 2 seeds, short CMOD, target/bench-quick/).
+    BenchBeams(bench_beams::Args),
+    /// The paper's round panels (3 seeds each; ASTM C1550, radial cracks, load drops) into
+    /// docs/validation/paper-panels.md (`--quick`: 2 seeds, short deflection).
+    BenchPanels(bench_panels::Args),
 }
 
 #[derive(Debug, Subcommand)]
@@ -54,6 +63,8 @@ fn main() -> std::process::ExitCode {
             Verify::Crosscode(a) => verify_crosscode::run(a),
         },
         Command::BenchGeometry(a) => bench_geometry::run(a),
+        Command::BenchBeams(a) => bench_beams::run(a),
+        Command::BenchPanels(a) => bench_panels::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -81,7 +81,7 @@ fn fiber_sweep_same_bits_one_and_two_threads_and_bounded_secants() {
     // Loading, unloading, reloading. (Paths starting with smaller openings, e.g. 0.02 mm,
     // stop at a NoConvergence of the fiber law on a crossing whose opening points against
     // the fiber, w . n_f < 0: a constitutive-crate limitation reported in
-    // docs/drafts/fibers-in-model.md; see `fiber_law_errors_are_the_same_with_one_and_two_threads`.)
+    // docs/design/fibers-in-model.md; see `fiber_law_errors_are_the_same_with_one_and_two_threads`.)
     let path = [0.08, 0.2, 0.1, 0.3];
     let ra = run(&mut a, 1, &path);
     let rb = run(&mut b, 2, &path);

@@ -1,5 +1,5 @@
 //! Robustness of the crossing-fiber update for every opening direction (formulation.md §4.4;
-//! `fiber::crossing` module doc, "Opening against the fiber"; docs/drafts/fiber-law-robustness.md).
+//! `fiber::crossing` module doc, "Opening against the fiber"; docs/design/fiber-law-robustness.md).
 //!
 //! * the reproducer of the assembly engineer (`crossing_law_converges_for_an_opening_against_the_fiber`,
 //!   exact inputs of `crates/ldpmf-assembly/tests/model_fibers.rs`);
@@ -228,7 +228,7 @@ fn crossing_law_converges_for_an_opening_against_the_fiber() {
     assert!(u.spalling_mm < s0);
 }
 
-/// The scan that found the failure (docs/drafts/fibers-in-model.md): fresh state, SF with
+/// The scan that found the failure (docs/design/fibers-in-model.md): fresh state, SF with
 /// d_f 0.5 mm, theta up to 87 deg, L_s 0.5–15 mm, random opening with w_N > 0,
 /// |w| 1e-7…1e-2 mm. Every case must return Ok and satisfy the equations.
 #[test]
@@ -656,7 +656,7 @@ fn build(s: &Setup) -> Result<Built, TestCaseError> {
 
 proptest! {
     // 256 cases by default; PROPTEST_CASES overrides (runs with 20 000 are reported in
-    // docs/drafts/fiber-law-robustness.md).
+    // docs/design/fiber-law-robustness.md).
     #![proptest_config(ProptestConfig {
         cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256),
         .. ProptestConfig::default()

@@ -573,6 +573,26 @@ impl ExplicitSystemSolver {
         })
     }
 
+    /// Replaces the load history λ(t) (mm) before the first step, e.g. one whose length
+    /// depends on [`Self::dt`] ([`constant_rate_history`]); λ_0 is taken from it.
+    pub fn set_load_history(
+        &mut self,
+        history: PiecewiseLinear,
+    ) -> Result<(), ExplicitSystemError> {
+        if self.step != 0 {
+            return Err(ExplicitSystemError::Option {
+                field: "load history",
+                value: self.step as f64,
+                fix: "set the load history before the first step (the value is the steps done)",
+            });
+        }
+        let lambda0 = history.value(0.0);
+        self.history = history;
+        self.lambda = lambda0;
+        self.lambda_prev = lambda0;
+        Ok(())
+    }
+
     /// Total added mass over the physical translational mass, fraction.
     pub fn added_mass_fraction(&self) -> f64 {
         let phys: f64 = self.parts.iter().map(|p| p.physical_t).sum();
@@ -696,6 +716,61 @@ impl ExplicitSystemSolver {
             elastic_fe: sys.fe_strain_energy()?,
         })
     }
+}
+
+/// Segments of the velocity ramp of [`constant_rate_history`].
+pub const RAMP_SEGMENTS: usize = 64;
+
+/// λ(t) (mm) of a loading device that starts at rest, reaches `rate_mm_per_s` (mm/s, > 0)
+/// with a constant acceleration over `ramp_s` (s, >= 0) and then moves at that rate up to
+/// `end_s` (s): λ = v t² / (2 t_r) for t < t_r, λ = v (t − t_r / 2) after
+/// (docs/design/explicit-run.md). The parabola is sampled at [`RAMP_SEGMENTS`] + 1 times
+/// (λ exact there, linear between); beyond `end_s` λ stays constant (`PiecewiseLinear`).
+pub fn constant_rate_history(
+    rate_mm_per_s: f64,
+    ramp_s: f64,
+    end_s: f64,
+) -> Result<PiecewiseLinear, ExplicitSystemError> {
+    let bad = |field: &'static str, value: f64, fix: &'static str| ExplicitSystemError::Option {
+        field,
+        value,
+        fix,
+    };
+    if !(rate_mm_per_s.is_finite() && rate_mm_per_s > 0.0) {
+        return Err(bad(
+            "loading rate",
+            rate_mm_per_s,
+            "use a finite rate > 0 mm/s",
+        ));
+    }
+    if !(ramp_s.is_finite() && ramp_s >= 0.0) {
+        return Err(bad("ramp", ramp_s, "use a finite ramp time >= 0 s"));
+    }
+    if !(end_s.is_finite() && end_s > ramp_s) {
+        return Err(bad(
+            "end time",
+            end_s,
+            "use a finite end time beyond the ramp (s)",
+        ));
+    }
+    let mut times = vec![0.0];
+    let mut values = vec![0.0];
+    if ramp_s > 0.0 {
+        for k in 1..=RAMP_SEGMENTS {
+            let t = ramp_s * k as f64 / RAMP_SEGMENTS as f64;
+            times.push(t);
+            values.push(0.5 * rate_mm_per_s * t * t / ramp_s);
+        }
+    }
+    times.push(end_s);
+    values.push(rate_mm_per_s * (end_s - 0.5 * ramp_s));
+    PiecewiseLinear::new(0, times, values).map_err(|_| {
+        bad(
+            "load history",
+            end_s,
+            "the ramp and end times give no valid history; use a ramp shorter than the run",
+        )
+    })
 }
 
 /// The cross-code TPB deck run with [`ExplicitSystemSolver`] (`cargo xtask verify crosscode

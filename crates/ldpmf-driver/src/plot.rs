@@ -1,5 +1,6 @@
-//! Plotting helpers shared by the commands: line charts of (x, y) series with labels,
-//! written as PNG or SVG with `plotters`.
+//! Plotting helpers shared by the commands and the benches: line charts of (x, y) series with
+//! labels (PNG or SVG) and scatter charts of point groups with optional straight lines (PNG),
+//! drawn with `plotters` in one shared frame (title, axes, legend).
 //!
 //! Text (title, axis descriptions, tick labels, legend) needs a system font through
 //! plotters' `ttf` feature. When text cannot be rendered (no usable font on the machine),
@@ -9,6 +10,8 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One curve: a label for the legend and its points (x, y) in data units.
@@ -31,6 +34,42 @@ pub struct Chart {
     pub y_label: String,
     /// The curves.
     pub series: Vec<Series>,
+}
+
+/// A straight line y = slope·x + intercept across the whole width of a scatter chart (e.g. a
+/// least-squares fit of its group).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StraightLine {
+    /// dy/dx in data units.
+    pub slope: f64,
+    /// y at x = 0 in data units.
+    pub intercept: f64,
+}
+
+/// One group of a scatter chart: filled circles in one colour, with an optional line in the
+/// same colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointGroup {
+    /// Legend text.
+    pub label: String,
+    /// Points (x, y) in data units; non-finite ones are left out.
+    pub points: Vec<(f64, f64)>,
+    /// Line drawn with the group (`None`: points only).
+    pub line: Option<StraightLine>,
+}
+
+/// A scatter chart: point groups, one colour each; the axes always include x in [0, 1] and
+/// y = 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScatterChart {
+    /// Title above the plot.
+    pub title: String,
+    /// Description of the x axis (with its unit).
+    pub x_label: String,
+    /// Description of the y axis (with its unit).
+    pub y_label: String,
+    /// The point groups.
+    pub groups: Vec<PointGroup>,
 }
 
 /// What was drawn.
@@ -76,33 +115,155 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-fn bounds(chart: &Chart) -> Option<(f64, f64, f64, f64)> {
-    let mut it = chart
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter())
-        .filter(|p| p.0.is_finite() && p.1.is_finite());
-    let first = it.next()?;
-    let (mut x0, mut x1, mut y0, mut y1) = (first.0, first.0, first.1, first.1);
-    for p in it {
-        x0 = x0.min(p.0);
-        x1 = x1.max(p.0);
-        y0 = y0.min(p.1);
-        y1 = y1.max(p.1);
-    }
-    if x1 <= x0 {
-        x1 = x0 + 1.0;
-    }
-    if y1 <= y0 {
-        y1 = y0 + 1.0;
-    }
-    let pad = 0.05 * (y1 - y0);
-    Some((x0, x1, y0 - pad, y1 + pad))
+/// The chart context every figure paints into: f64 data coordinates on both axes.
+type Ctx<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// What the shared frame (background, title, axes, legend, text fallback) needs of a figure;
+/// the line chart and the scatter chart each paint their own marks.
+trait Figure {
+    /// Title and axis descriptions.
+    fn texts(&self) -> Texts<'_>;
+    /// Drawing range (x0, x1, y0, y1) in data units; `None` when there is no finite point.
+    fn bounds(&self) -> Option<(f64, f64, f64, f64)>;
+    /// Draws the marks (and, with `text`, their legend entries) into `ctx` spanning `b`.
+    fn paint<DB: DrawingBackend>(
+        &self,
+        ctx: &mut Ctx<'_, DB>,
+        b: (f64, f64, f64, f64),
+        text: bool,
+    ) -> Result<(), String>;
 }
 
-fn draw<DB: DrawingBackend>(
+/// The text of a figure's frame.
+struct Texts<'a> {
+    /// Title above the plot.
+    title: &'a str,
+    /// Description of the x axis.
+    x_label: &'a str,
+    /// Description of the y axis.
+    y_label: &'a str,
+}
+
+impl<'a> Texts<'a> {
+    /// The texts of a frame: title, x and y axis descriptions.
+    fn of(title: &'a str, x_label: &'a str, y_label: &'a str) -> Self {
+        Self {
+            title,
+            x_label,
+            y_label,
+        }
+    }
+}
+
+/// The smallest box (x0, x1, y0, y1) holding every finite point of `points`; `None` without
+/// one.
+fn extent<'a>(points: impl Iterator<Item = &'a (f64, f64)>) -> Option<(f64, f64, f64, f64)> {
+    points.filter(|p| finite(p)).fold(None, |b, p| {
+        let (x0, x1, y0, y1) = b.unwrap_or((p.0, p.0, p.1, p.1));
+        Some((x0.min(p.0), x1.max(p.0), y0.min(p.1), y1.max(p.1)))
+    })
+}
+
+/// Whether both coordinates of `p` are finite.
+fn finite(p: &(f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite()
+}
+
+impl Figure for Chart {
+    fn texts(&self) -> Texts<'_> {
+        Texts::of(&self.title, &self.x_label, &self.y_label)
+    }
+
+    /// The finite points' range, at least 1 wide in x and y, padded by 5 % in y.
+    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
+        let (x0, mut x1, y0, mut y1) = extent(self.series.iter().flat_map(|s| s.points.iter()))?;
+        if x1 <= x0 {
+            x1 = x0 + 1.0;
+        }
+        if y1 <= y0 {
+            y1 = y0 + 1.0;
+        }
+        let pad = 0.05 * (y1 - y0);
+        Some((x0, x1, y0 - pad, y1 + pad))
+    }
+
+    fn paint<DB: DrawingBackend>(
+        &self,
+        ctx: &mut Ctx<'_, DB>,
+        _b: (f64, f64, f64, f64),
+        text: bool,
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        for (i, s) in self.series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let pts = s.points.iter().copied().filter(finite);
+            let drawn = ctx
+                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                .map_err(e)?;
+            if text {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Figure for ScatterChart {
+    fn texts(&self) -> Texts<'_> {
+        Texts::of(&self.title, &self.x_label, &self.y_label)
+    }
+
+    /// The finite points' range extended to x in [0, 1] and y = 0, padded by 5 % of the x
+    /// range (at least 1) and 10 % of the y range (at least 1e-3).
+    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
+        let (x0, x1, y0, y1) = extent(self.groups.iter().flat_map(|g| g.points.iter()))?;
+        let (x0, x1, y0, y1) = (x0.min(0.0), x1.max(1.0), y0.min(0.0), y1.max(0.0));
+        let (px, py) = (0.05 * (x1 - x0).max(1.0), 0.1 * (y1 - y0).max(1e-3));
+        Some((x0 - px, x1 + px, y0 - py, y1 + py))
+    }
+
+    fn paint<DB: DrawingBackend>(
+        &self,
+        ctx: &mut Ctx<'_, DB>,
+        b: (f64, f64, f64, f64),
+        text: bool,
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        for (i, g) in self.groups.iter().enumerate() {
+            let c = COLORS[i % COLORS.len()];
+            let drawn = ctx
+                .draw_series(
+                    g.points
+                        .iter()
+                        .filter(|p| finite(p))
+                        .map(|p| Circle::new(*p, 5, c.filled())),
+                )
+                .map_err(e)?;
+            if text {
+                drawn
+                    .label(g.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+            }
+            if let Some(l) = &g.line {
+                let ends = [
+                    (b.0, l.slope * b.0 + l.intercept),
+                    (b.1, l.slope * b.1 + l.intercept),
+                ];
+                ctx.draw_series(LineSeries::new(ends, c.stroke_width(1)))
+                    .map_err(e)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The frame shared by every figure: white background, title and axis descriptions (with
+/// `text`; tick labels left out without it), the figure's marks, the legend.
+fn draw<DB: DrawingBackend, F: Figure>(
     root: &DrawingArea<DB, Shift>,
-    chart: &Chart,
+    figure: &F,
     b: (f64, f64, f64, f64),
     text: bool,
 ) -> Result<(), String> {
@@ -112,35 +273,20 @@ fn draw<DB: DrawingBackend>(
     builder.margin(15);
     if text {
         builder
-            .caption(&chart.title, ("sans-serif", 22))
+            .caption(figure.texts().title, ("sans-serif", 22))
             .x_label_area_size(45)
             .y_label_area_size(65);
     }
     let mut ctx = builder.build_cartesian_2d(b.0..b.1, b.2..b.3).map_err(e)?;
     let mut mesh = ctx.configure_mesh();
     if text {
-        mesh.x_desc(chart.x_label.as_str())
-            .y_desc(chart.y_label.as_str());
+        let t = figure.texts();
+        mesh.x_desc(t.x_label).y_desc(t.y_label);
     } else {
         mesh.x_labels(0).y_labels(0);
     }
     mesh.draw().map_err(e)?;
-    for (i, s) in chart.series.iter().enumerate() {
-        let color = COLORS[i % COLORS.len()];
-        let pts = s
-            .points
-            .iter()
-            .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let drawn = ctx
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-            .map_err(e)?;
-        if text {
-            drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        }
-    }
+    figure.paint(&mut ctx, b, text)?;
     if text {
         ctx.configure_series_labels()
             .background_style(WHITE.mix(0.8))
@@ -152,20 +298,20 @@ fn draw<DB: DrawingBackend>(
     Ok(())
 }
 
-fn write_with<DB: DrawingBackend, F: Fn() -> DrawingArea<DB, Shift>>(
-    chart: &Chart,
+fn write_with<DB: DrawingBackend, F: Figure, M: Fn() -> DrawingArea<DB, Shift>>(
+    figure: &F,
     path: &Path,
-    make: F,
+    make: M,
 ) -> Result<PlotOutcome, PlotError> {
     let file = path.display().to_string();
-    let b = bounds(chart).ok_or_else(|| PlotError::Empty {
+    let b = figure.bounds().ok_or_else(|| PlotError::Empty {
         file: file.clone(),
-        title: chart.title.clone(),
+        title: figure.texts().title.to_string(),
     })?;
-    if draw(&make(), chart, b, true).is_ok() {
+    if draw(&make(), figure, b, true).is_ok() {
         return Ok(PlotOutcome { labels_drawn: true });
     }
-    draw(&make(), chart, b, false).map_err(|message| PlotError::Draw { file, message })?;
+    draw(&make(), figure, b, false).map_err(|message| PlotError::Draw { file, message })?;
     Ok(PlotOutcome {
         labels_drawn: false,
     })
@@ -183,4 +329,53 @@ pub fn write_svg(chart: &Chart, path: &Path, size: (u32, u32)) -> Result<PlotOut
     write_with(chart, path, || {
         SVGBackend::new(path, size).into_drawing_area()
     })
+}
+
+/// Writes the scatter chart `chart` as a PNG of `size` pixels (width, height).
+pub fn write_scatter_png(
+    chart: &ScatterChart,
+    path: &Path,
+    size: (u32, u32),
+) -> Result<PlotOutcome, PlotError> {
+    write_with(chart, path, || {
+        BitMapBackend::new(path, size).into_drawing_area()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scatter_chart_writes_png_and_rejects_empty_groups() {
+        let dir = std::env::temp_dir().join(format!("ldpmf_plot_scatter_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut chart = ScatterChart {
+            title: "scatter".into(),
+            x_label: "x [mm]".into(),
+            y_label: "y [kN]".into(),
+            groups: vec![PointGroup {
+                label: "a".into(),
+                points: vec![(1.0, 2.0), (3.0, 5.0), (f64::NAN, 1.0)],
+                line: Some(StraightLine {
+                    slope: 1.5,
+                    intercept: 0.5,
+                }),
+            }],
+        };
+        // x from 0 to 3 padded by 5 % of 3, y from 0 to 5 padded by 10 % of 5 (NaN left out).
+        let b = chart.bounds().unwrap();
+        for (got, want) in [(b.0, -0.15), (b.1, 3.15), (b.2, -0.5), (b.3, 5.5)] {
+            assert!((got - want).abs() < 1e-12, "{b:?}");
+        }
+        let p = dir.join("scatter.png");
+        write_scatter_png(&chart, &p, (300, 200)).unwrap();
+        assert!(std::fs::metadata(&p).unwrap().len() > 0);
+        chart.groups[0].points = vec![(f64::NAN, 0.0)];
+        assert!(matches!(
+            write_scatter_png(&chart, &p, (300, 200)),
+            Err(PlotError::Empty { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

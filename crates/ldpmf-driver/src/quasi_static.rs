@@ -28,11 +28,29 @@
 //! [`QuasiStaticOptions::refactor_iterations`] iterations.
 //!
 //! **Convergence** of a step: ‖r‖ ≤ tol · R_ref with moments scaled by a length
-//! (N mm → N over the mean facet length) and R_ref = max(|R|, 0.01 R_peak) (R the reaction
-//! conjugate to λ, the load in N). A step that does not converge within the iteration limit is
-//! cut (halved) from the committed state; below the minimum increment the solver stops with
-//! [`QuasiStaticError::NoConvergence`], the last converged state kept in the system and every
-//! converged step already delivered to the caller.
+//! (N mm → N over the mean facet length) and R_ref = max(|R|, 0.01 R_peak, w · mean |R|) (R the
+//! reaction conjugate to λ, the load in N; the mean over the converged steps, weight
+//! [`QuasiStaticOptions::average_reference`], 1 by default). The time-averaged load is the
+//! reference force of Abaqus/Standard's residual check (its "time-averaged flux" q̃); without it
+//! the absolute tolerance shrinks with the load in a softening tail, down to a fraction of a
+//! newton that the non-smooth facet law cannot meet. A step that does not converge within the
+//! iteration limit is cut (halved) from the committed state; below the minimum increment the
+//! solver stops with [`QuasiStaticError::NoConvergence`], the last converged state kept in the
+//! system and every converged step already delivered to the caller.
+//!
+//! **Line search.** A correction is halved while the residual grows
+//! ([`QuasiStaticOptions::line_search_steps`] times); when no factor decreases it, the best
+//! factor tried is taken (the residual of the non-smooth law need not fall monotonically).
+//!
+//! **Bridge** (experimental, off by default: [`QuasiStaticOptions::bridge_after_cuts`] = 0).
+//! After that many consecutive cuts of one step, the best iterate of the failed attempt is
+//! committed and relaxed at the same control value by pseudo steps that add a pseudo-viscous
+//! term s (q − q_committed), s = μ diag(K_elastic), to the residual and s to the iteration
+//! matrix (overdamped pseudo-dynamics), each committed, with μ halved after easy pseudo steps
+//! and raised after hard or failed ones, until the static equilibrium converges. Its work is
+//! [`SolverStats::bridge_work`]. Measured on the 260 × 40 × 60 mm beam's tail (CMOD 0.917 mm,
+//! docs/design/quasi-static.md): it did not reach equilibrium in 44 pseudo steps (plain
+//! residual 0.16–1.0), so it stays off until it is shown to pass a snap-back.
 //!
 //! **Determinism.** All sums run in a fixed order; faer's own parallelism is set to sequential
 //! for the factorization and solves, so that the results have the same bits for any number
@@ -104,6 +122,18 @@ pub struct QuasiStaticOptions {
     /// Predictor: extrapolate the last converged increment (true) or start the corrections
     /// from the committed state (false: the first correction is a tangent predictor).
     pub extrapolate_predictor: bool,
+    /// Bridge a snap-back (module doc, "Bridge") after this many consecutive cuts of one step;
+    /// 0: never bridge (cut down to `min_increment_mm`, then stop).
+    pub bridge_after_cuts: usize,
+    /// First pseudo-viscosity of a bridge, as a multiple of the elastic stiffness diagonal
+    /// (> 0; 1: each pseudo step moves an elastic DOF about half-way to equilibrium).
+    pub bridge_viscosity: f64,
+    /// Pseudo steps of one bridge before it gives up.
+    pub bridge_max_steps: usize,
+    /// Weight of the time-averaged load in the residual reference (module doc,
+    /// "Convergence"): R_ref = max(|R|, 0.01 R_peak, this × mean |R| of the converged steps);
+    /// 0: the current load only.
+    pub average_reference: f64,
 }
 
 /// The matrix of the corrections (module doc).
@@ -143,6 +173,10 @@ impl Default for QuasiStaticOptions {
             trace: false,
             stagnation_fallback: false,
             extrapolate_predictor: true,
+            bridge_after_cuts: 0,
+            bridge_viscosity: 1.0,
+            bridge_max_steps: 200,
+            average_reference: 1.0,
         }
     }
 }
@@ -215,6 +249,27 @@ impl QuasiStaticOptions {
                 "give a fraction in (0, 1), e.g. 1e-6",
             );
         }
+        if !(self.bridge_viscosity.is_finite() && self.bridge_viscosity > 0.0) {
+            return bad(
+                "bridge_viscosity",
+                self.bridge_viscosity.to_string(),
+                "give a multiple of the elastic stiffness diagonal > 0, e.g. 1",
+            );
+        }
+        if !(self.average_reference.is_finite() && (0.0..=1.0).contains(&self.average_reference)) {
+            return bad(
+                "average_reference",
+                self.average_reference.to_string(),
+                "give a weight in [0, 1] (1: the time-averaged load, as Abaqus; 0: the current load)",
+            );
+        }
+        if self.bridge_after_cuts > 0 && self.bridge_max_steps == 0 {
+            return bad(
+                "bridge_max_steps",
+                "0".into(),
+                "give a positive number of pseudo steps, or set bridge_after_cuts: 0 to never bridge",
+            );
+        }
         if let Some((g, v)) = self.stop_at
             && (g >= n_gauges || !v.is_finite())
         {
@@ -262,6 +317,20 @@ pub enum QuasiStaticError {
     Factorization {
         /// faer's message.
         detail: String,
+    },
+    /// A bridge (module doc, "Bridge") did not reach the static equilibrium.
+    #[error(
+        "no convergence at step {step}: the bridge through a snap-back at control gauge          {gauge_mm:.6} mm did not reach equilibrium in {pseudo_steps} pseudo steps (last residual          {residual:e}); the system holds the last pseudo step (not in equilibrium). Try a larger          bridge_max_steps or bridge_viscosity, or smaller max_increment_mm"
+    )]
+    BridgeFailed {
+        /// Step number (1-based).
+        step: usize,
+        /// Control gauge of the bridge, mm.
+        gauge_mm: f64,
+        /// Pseudo steps tried.
+        pseudo_steps: usize,
+        /// Relative residual of the last static attempt.
+        residual: f64,
     },
     /// A step did not converge even with the smallest increment.
     #[error(
@@ -319,6 +388,13 @@ pub struct SolverStats {
     pub precondition_s: f64,
     /// Time in stiffness products (part of `cg_s`).
     pub product_s: f64,
+    /// Snap-backs passed by a bridge (module doc, "Bridge").
+    pub bridges: usize,
+    /// Pseudo steps of all bridges.
+    pub bridge_steps: usize,
+    /// Work taken out by the bridges' pseudo-viscous forces, N mm (it closes the energy
+    /// balance: external work = elastic + dissipated + this).
+    pub bridge_work: f64,
 }
 
 /// One converged step.
@@ -385,10 +461,25 @@ pub struct QuasiStaticSolver {
     tau: f64,
     reaction: f64,
     reaction_peak: f64,
+    /// Σ |R| over the converged steps and their number (the time average of the load).
+    reaction_sum: f64,
+    reaction_count: usize,
     external_work: f64,
     refactor_pending: bool,
     /// Stagnation fallback active in this attempt (see `linearize`).
     softening_secant: bool,
+    /// Diagonal of the elastic stiffness (bridge scale).
+    stiffness_diagonal: Vec<f64>,
+    /// Pseudo-viscous diagonal of the active bridge (module doc, "Bridge"); used when
+    /// `bridging`.
+    shift: Vec<f64>,
+    bridging: bool,
+    /// Relative plain residual (without the pseudo-viscous term) of the last committed
+    /// pseudo step.
+    bridge_plain_rel: f64,
+    /// Load factor and relative residual of the best iterate of the last attempt (`w.q_best`).
+    best_lambda: f64,
+    best_rel: f64,
     stats: SolverStats,
     step: usize,
 }
@@ -401,6 +492,8 @@ struct Work {
     rhs: Vec<f64>,
     qt: Vec<f64>,
     qb: Vec<f64>,
+    /// Best iterate of the current attempt (the bridge starts from it).
+    q_best: Vec<f64>,
     basis: Vec<Vec<f64>>,
     cg_z: Vec<f64>,
     cg_ap: Vec<f64>,
@@ -435,6 +528,7 @@ impl QuasiStaticSolver {
             .map_err(|e| QuasiStaticError::Factorization {
                 detail: format!("{e:?}"),
             })?;
+        let stiffness_diagonal = pattern.diagonal(&k);
         let (c_q, c_lambda) = sys.gauge_in_unknowns(options.control_gauge);
         let lay = *sys.layout();
         let lref = {
@@ -489,6 +583,7 @@ impl QuasiStaticSolver {
                 rhs: vec![0.0; n + 1],
                 qt: z.clone(),
                 qb: z.clone(),
+                q_best: z.clone(),
                 basis: Vec::new(),
                 cg_z: vec![0.0; n + 1],
                 cg_ap: vec![0.0; n + 1],
@@ -497,9 +592,17 @@ impl QuasiStaticSolver {
             tau: 0.0,
             reaction: 0.0,
             reaction_peak: 0.0,
+            reaction_sum: 0.0,
+            reaction_count: 0,
             external_work: 0.0,
             refactor_pending: false,
             softening_secant: false,
+            shift: vec![0.0; n],
+            stiffness_diagonal,
+            bridging: false,
+            bridge_plain_rel: f64::INFINITY,
+            best_lambda: 0.0,
+            best_rel: f64::INFINITY,
             stats,
             step: 0,
         })
@@ -552,7 +655,8 @@ impl QuasiStaticSolver {
                 m.tangential = (0.5 * (d[(1, 1)] + d[(2, 2)])).max(et);
             }
         }
-        let k = self.pattern.assemble(sys, &self.moduli)?;
+        let shift = self.bridging.then_some(self.shift.as_slice());
+        let k = self.pattern.assemble_shifted(sys, &self.moduli, shift)?;
         self.stats.assembly_s += t0.elapsed().as_secs_f64();
         self.factor = Llt::try_new_with_symbolic(self.symbolic.clone(), k.as_ref(), Side::Lower)
             .map_err(|e| QuasiStaticError::Factorization {
@@ -594,6 +698,19 @@ impl QuasiStaticSolver {
         let t0 = Instant::now();
         let q: &[f64] = if use_trial_q { &self.w.qt } else { &self.q };
         let r = sys.trial_residual(q, lambda, &mut self.w.r)?;
+        if self.bridging && use_trial_q {
+            // Pseudo-viscous force of the bridge: s (q − q_committed).
+            for (((r, s), t), c) in self
+                .w
+                .r
+                .iter_mut()
+                .zip(&self.shift)
+                .zip(&self.w.qt)
+                .zip(&self.q)
+            {
+                *r += s * (t - c);
+            }
+        }
         self.stats.residuals += 1;
         self.stats.residual_s += t0.elapsed().as_secs_f64();
         Ok(r)
@@ -610,6 +727,11 @@ impl QuasiStaticSolver {
         match self.options.linearization {
             Linearization::Secant => self.op.apply(sys, &self.moduli, x, x_lambda, y)?,
             Linearization::Tangent => self.op.apply_tangent(sys, &self.tangents, x, x_lambda, y)?,
+        }
+        if self.bridging {
+            for ((y, s), x) in y.iter_mut().zip(&self.shift).zip(x) {
+                *y += s * x;
+            }
         }
         Ok(())
     }
@@ -800,7 +922,9 @@ impl QuasiStaticSolver {
         let n = self.q.len();
         let dtau = tau - self.tau;
         // Predictor.
-        let s = if self.dtau_last != 0.0 && self.options.extrapolate_predictor {
+        // A bridge's pseudo step starts from the committed state: an extrapolated increment
+        // would load the pseudo-viscous term with the whole increment.
+        let s = if self.dtau_last != 0.0 && self.options.extrapolate_predictor && !self.bridging {
             dtau / self.dtau_last
         } else {
             0.0
@@ -815,6 +939,7 @@ impl QuasiStaticSolver {
         let mut best = f64::INFINITY;
         let mut since_best = 0;
         self.softening_secant = false;
+        self.best_rel = f64::INFINITY;
         for it in 1..=self.options.max_iterations {
             if !rel.is_finite() {
                 break;
@@ -866,6 +991,8 @@ impl QuasiStaticSolver {
             self.w.qb.copy_from_slice(&self.w.qt);
             let (lambda_base, rel_base) = (lambda, rel);
             let mut alpha = 1.0;
+            // The best factor tried (the residual is non-smooth: halving need not decrease it).
+            let mut best_ls = (f64::INFINITY, 1.0);
             for ls in 0..=self.options.line_search_steps {
                 for ((t, b), d) in self.w.qt.iter_mut().zip(&self.w.qb).zip(&a[..n]) {
                     *t = b + alpha * d;
@@ -873,7 +1000,22 @@ impl QuasiStaticSolver {
                 lambda = lambda_base + alpha * dl;
                 reaction = self.residual(sys, true, lambda)?;
                 rel = self.relative(reaction);
-                if !gauge_held || rel < rel_base || ls == self.options.line_search_steps {
+                if !gauge_held || rel < rel_base {
+                    break;
+                }
+                if rel < best_ls.0 {
+                    best_ls = (rel, alpha);
+                }
+                if ls == self.options.line_search_steps {
+                    if best_ls.1 != alpha {
+                        alpha = best_ls.1;
+                        for ((t, b), d) in self.w.qt.iter_mut().zip(&self.w.qb).zip(&a[..n]) {
+                            *t = b + alpha * d;
+                        }
+                        lambda = lambda_base + alpha * dl;
+                        reaction = self.residual(sys, true, lambda)?;
+                        rel = self.relative(reaction);
+                    }
                     break;
                 }
                 alpha *= 0.5;
@@ -892,6 +1034,11 @@ impl QuasiStaticSolver {
                 let cg = self.stats.cg_iterations - cg_before;
                 self.commit_step(sys, tau, lambda, reaction);
                 return Ok(Ok((it, cg, rel)));
+            }
+            if gauge_ok && rel < self.best_rel {
+                self.best_rel = rel;
+                self.best_lambda = lambda;
+                self.w.q_best.copy_from_slice(&self.w.qt);
             }
             if gauge_ok && rel < 0.9 * best {
                 best = rel;
@@ -922,16 +1069,38 @@ impl QuasiStaticSolver {
         Ok(Err(rel))
     }
 
+    /// Mean |R| over the converged steps, N (0 before the first).
+    fn average_reaction(&self) -> f64 {
+        if self.reaction_count == 0 {
+            0.0
+        } else {
+            self.reaction_sum / self.reaction_count as f64
+        }
+    }
+
     fn relative(&self, reaction: f64) -> f64 {
         let norm = self.scaled_norm(&self.w.r);
         let r_ref = reaction
             .abs()
             .max(0.01 * self.reaction_peak)
+            .max(self.options.average_reference * self.average_reaction())
             .max(f64::MIN_POSITIVE);
         norm / r_ref
     }
 
     fn commit_step(&mut self, sys: &mut StructuralSystem, tau: f64, lambda: f64, reaction: f64) {
+        if self.bridging {
+            // Work of the pseudo-viscous force s Δq over Δq; the plain residual r − s Δq.
+            let mut work = 0.0;
+            for j in 0..self.q.len() {
+                let d = self.w.qt[j] - self.q[j];
+                let f = self.shift[j] * d;
+                work += f * d;
+                self.w.r[j] -= f;
+            }
+            self.stats.bridge_work += work;
+            self.bridge_plain_rel = self.relative(reaction);
+        }
         sys.model.commit();
         for i in 0..self.q.len() {
             self.dq_last[i] = self.w.qt[i] - self.q[i];
@@ -944,6 +1113,94 @@ impl QuasiStaticSolver {
         self.tau = tau;
         self.reaction = reaction;
         self.reaction_peak = self.reaction_peak.max(reaction.abs());
+        self.reaction_sum += reaction.abs();
+        self.reaction_count += 1;
+    }
+
+    /// Switches the bridge's pseudo-viscous term on with viscosity `mu` (× the elastic
+    /// stiffness diagonal) or off; the preconditioner is refactored at the next correction.
+    fn set_bridge(&mut self, mu: Option<f64>) {
+        match mu {
+            Some(mu) => {
+                for (s, d) in self.shift.iter_mut().zip(&self.stiffness_diagonal) {
+                    *s = mu * d;
+                }
+                self.bridging = true;
+            }
+            None => self.bridging = false,
+        }
+        self.refactor_pending = true;
+    }
+
+    /// Passes a snap-back at control value `tau` (module doc, "Bridge"): pseudo steps, each
+    /// committed, until the static equilibrium at `tau` converges. Returns what
+    /// [`Self::attempt`] returns for that last static step (corrections and Krylov iterations
+    /// summed over the bridge), or `Err(residual)` if the bridge gave up.
+    fn bridge(
+        &mut self,
+        sys: &mut StructuralSystem,
+        tau: f64,
+    ) -> Result<Result<(usize, usize, f64), f64>, QuasiStaticError> {
+        let (easy, hard) = (self.options.easy_iterations, self.options.hard_iterations);
+        let mut mu = self.options.bridge_viscosity;
+        let cg0 = self.stats.cg_iterations;
+        let mut corrections = 0;
+        let mut last = f64::INFINITY;
+        self.stats.bridges += 1;
+        // The jump: the best iterate of the failed static attempt at `tau` becomes the
+        // committed state; the pseudo steps then relax it at fixed `tau` (module doc).
+        if !self.best_rel.is_finite() {
+            return Ok(Err(self.best_rel));
+        }
+        self.w.qt.copy_from_slice(&self.w.q_best);
+        let lambda = self.best_lambda;
+        let reaction = self.residual(sys, true, lambda)?;
+        if self.options.trace {
+            eprintln!(
+                "  bridge at {tau:.6}: start from the best static iterate, residual {:.3e}",
+                self.relative(reaction)
+            );
+        }
+        self.commit_step(sys, tau, lambda, reaction);
+        for k in 0..self.options.bridge_max_steps {
+            self.set_bridge(Some(mu));
+            let pseudo = self.attempt(sys, tau)?;
+            self.set_bridge(None);
+            match pseudo {
+                Ok((it, _, rel)) => {
+                    corrections += it;
+                    self.stats.bridge_steps += 1;
+                    let plain = self.bridge_plain_rel;
+                    if self.options.trace {
+                        eprintln!(
+                            "  bridge at {tau:.6}: pseudo step {} (viscosity {mu:.2e}) in {it}                              corrections, residual {rel:.2e}, plain residual {plain:.3e}",
+                            k + 1
+                        );
+                    }
+                    // Try the static equilibrium once the plain residual is small, and every
+                    // fifth pseudo step.
+                    if plain <= self.options.acceptance_tolerance || (k + 1) % 5 == 0 {
+                        match self.attempt(sys, tau)? {
+                            Ok((it2, _, rel2)) => {
+                                corrections += it2;
+                                return Ok(Ok((corrections, self.stats.cg_iterations - cg0, rel2)));
+                            }
+                            Err(r) => last = r,
+                        }
+                    }
+                    if it <= easy {
+                        mu *= 0.5;
+                    } else if it >= hard {
+                        mu *= 2.0;
+                    }
+                }
+                Err(r) => {
+                    last = r;
+                    mu *= 4.0;
+                }
+            }
+        }
+        Ok(Err(last))
     }
 
     fn note_accepted(&mut self, rel: f64) {
@@ -961,6 +1218,7 @@ impl QuasiStaticSolver {
         let o = self.options.clone();
         let dir = o.target_mm.signum();
         let mut inc = o.initial_increment_mm;
+        let mut consecutive_cuts = 0;
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -975,8 +1233,26 @@ impl QuasiStaticSolver {
                 self.tau + dir * step_inc
             };
             let diss_before = sys.model.dissipated_energy();
-            match self.attempt(sys, tau)? {
+            let mut outcome = self.attempt(sys, tau)?;
+            if outcome.is_err()
+                && o.bridge_after_cuts > 0
+                && consecutive_cuts + 1 >= o.bridge_after_cuts
+            {
+                // A snap-back (or a kink the corrections cannot pass): bridge it at this target.
+                outcome = self.bridge(sys, tau)?;
+                if let Err(rel) = outcome {
+                    // The pseudo steps are committed: no going back to cut the step.
+                    return Err(QuasiStaticError::BridgeFailed {
+                        step: self.step + 1,
+                        gauge_mm: tau,
+                        pseudo_steps: o.bridge_max_steps,
+                        residual: rel,
+                    });
+                }
+            }
+            match outcome {
                 Ok((iters, cg, rel)) => {
+                    consecutive_cuts = 0;
                     self.note_accepted(rel);
                     self.step += 1;
                     self.stats.steps += 1;
@@ -1009,6 +1285,7 @@ impl QuasiStaticSolver {
                 }
                 Err(rel) => {
                     self.stats.cuts += 1;
+                    consecutive_cuts += 1;
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12) {
                         return Err(QuasiStaticError::NoConvergence {
                             step: self.step + 1,

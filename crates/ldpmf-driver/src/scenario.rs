@@ -3,7 +3,7 @@
 //! and the outputs of `ldpmf run` (issue #7). Every field added after issue #3 is optional
 //! (`#[serde(default)]`), so older files stay valid.
 //!
-//! Run fields (docs/drafts/run.md):
+//! Run fields (docs/user-guide.md):
 //!
 //! ```ron
 //! (
@@ -12,6 +12,7 @@
 //!     fiber_material: "../fibers/sf.ron",          // required with `fibers` for a run
 //!     test: Beam(span_mm: 500, end_zones: (fe_length_mm: 200)),  // or Panel(...)
 //!     solver: QuasiStatic(control: Cmod, target_mm: 4.0, options: (tolerance: 1e-3)),
+//!     // or: solver: Explicit(control: Cmod, target_mm: 4.0, loading_rate_mm_per_s: 2.0),
 //!     outputs: (fpz_at_mm: [0.1, 1.0], vtu_at_mm: [0.1, 1.0]),
 //! )
 //! ```
@@ -146,17 +147,172 @@ pub struct QuasiStaticRun {
     pub options: QuasiStaticOptions,
 }
 
-/// Explicit dynamic run (formulation.md §2; the paper's solver): the loading device moves at
-/// a constant rate.
+/// Explicit dynamic run (formulation.md §2; the paper's solver; docs/design/explicit-run.md):
+/// the loading device (the loading strip of a beam, the loading disc of a panel; the load
+/// factor λ, mm) moves down at `loading_rate_mm_per_s` after a linear velocity ramp of
+/// `ramp_s`, and the run ends when the `control` gauge reaches `target_mm`
+/// (`crate::explicit_system::ExplicitSystemSolver`, central differences with the FE end
+/// zones). Only `control` and `target_mm` are required, e.g.
+/// `Explicit(control: Cmod, target_mm: 4.0)` or
+/// `Explicit(control: Cmod, target_mm: 0.5, loading_rate_mm_per_s: 5.0,
+/// target_time_step_s: 1e-6, record_every: ControlMm(0.005))`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ExplicitRun {
     /// The gauge whose final value ends the run.
     pub control: Control,
-    /// Final value, mm (> 0).
+    /// Final value of the control gauge, mm (> 0).
     pub target_mm: f64,
-    /// Speed of the loading device, mm/s (> 0).
+    /// Speed of the loading device after the ramp, mm/s (> 0; default
+    /// [`DEFAULT_EXPLICIT_RATE_MM_PER_S`]).
+    #[serde(default = "default_explicit_rate")]
     pub loading_rate_mm_per_s: f64,
+    /// Duration of the linear velocity ramp from rest to the loading rate, s (>= 0; default
+    /// [`DEFAULT_EXPLICIT_RAMP_S`]): λ = v t² / (2 t_r) while t < t_r, then v (t − t_r / 2).
+    #[serde(default = "default_explicit_ramp")]
+    pub ramp_s: f64,
+    /// Selective mass scaling to this time step, s (> 0); `None`: physical masses and the
+    /// stable step of the mesh (docs/design/explicit-system.md).
+    #[serde(default)]
+    pub target_time_step_s: Option<f64>,
+    /// Mass-proportional damping coefficient c, 1/s (>= 0; default 0: none).
+    #[serde(default)]
+    pub damping_per_s: f64,
+    /// Fraction of the stable step used, in (0, 1] (default 0.9).
+    #[serde(default = "default_explicit_safety")]
+    pub safety: f64,
+    /// When a state is written to the curve; `None`: every `target_mm / 400` of the control
+    /// gauge ([`DEFAULT_EXPLICIT_RECORDS`] records over the run). States at the output values
+    /// (`outputs.fpz_at_mm`, `outputs.vtu_at_mm`) and at the target are always recorded.
+    #[serde(default)]
+    pub record_every: Option<RecordEvery>,
+    /// Safety limit on the number of time steps (> 0; default
+    /// [`DEFAULT_EXPLICIT_MAX_STEPS`]); a run that reaches it stops with a message and keeps
+    /// what it recorded.
+    #[serde(default = "default_explicit_max_steps")]
+    pub max_steps: u64,
+}
+
+/// When an explicit run writes a state to the curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum RecordEvery {
+    /// Every k time steps (k > 0).
+    Steps(u64),
+    /// Every Δ mm of the control gauge (first step at or beyond each multiple of Δ; Δ > 0).
+    ControlMm(f64),
+}
+
+/// Default speed of the loading device of an explicit run, mm/s. The paper's EN 14651 beam
+/// (span 500 mm, 150 x 150 mm) has its first bending mode near 1 kHz (simply supported
+/// Euler–Bernoulli estimate, E ≈ 35 GPa, ρ = 2.4e-9 t/mm³; docs/design/explicit-run.md); at
+/// 2 mm/s the load-point deflection at the peak (≈ 0.05 mm) is reached after ≈ 25 ms, some 25
+/// periods, so inertia forces stay below 1 % of the load.
+pub const DEFAULT_EXPLICIT_RATE_MM_PER_S: f64 = 2.0;
+/// Default velocity ramp of an explicit run, s (the cross-code TPB deck's 2 ms; about two
+/// periods of the paper beam's first bending mode).
+pub const DEFAULT_EXPLICIT_RAMP_S: f64 = 2e-3;
+/// Default number of recorded states of an explicit run (`record_every: None`).
+pub const DEFAULT_EXPLICIT_RECORDS: f64 = 400.0;
+/// Default step limit of an explicit run.
+pub const DEFAULT_EXPLICIT_MAX_STEPS: u64 = 20_000_000;
+
+fn default_explicit_rate() -> f64 {
+    DEFAULT_EXPLICIT_RATE_MM_PER_S
+}
+
+fn default_explicit_ramp() -> f64 {
+    DEFAULT_EXPLICIT_RAMP_S
+}
+
+fn default_explicit_safety() -> f64 {
+    0.9
+}
+
+fn default_explicit_max_steps() -> u64 {
+    DEFAULT_EXPLICIT_MAX_STEPS
+}
+
+impl ExplicitRun {
+    /// The recording rule of the run: the given one or every `target_mm /`
+    /// [`DEFAULT_EXPLICIT_RECORDS`] mm of the control gauge.
+    pub fn record_rule(&self) -> RecordEvery {
+        self.record_every.unwrap_or(RecordEvery::ControlMm(
+            self.target_mm / DEFAULT_EXPLICIT_RECORDS,
+        ))
+    }
+
+    /// Checks the explicit settings (not `target_mm`, checked with the quasi-static one);
+    /// the error is (field, value, what is wrong and the fix).
+    pub fn check(&self) -> Result<(), (String, String, String)> {
+        let bad =
+            |f: &str, v: String, fix: &str| Err((format!("solver.Explicit.{f}"), v, fix.into()));
+        let r = self.loading_rate_mm_per_s;
+        if !(r.is_finite() && r > 0.0) {
+            return bad(
+                "loading_rate_mm_per_s",
+                r.to_string(),
+                "give the speed of the loading device in mm/s, finite and > 0 (default 2.0), \
+                 or leave it out",
+            );
+        }
+        if !(self.ramp_s.is_finite() && self.ramp_s >= 0.0) {
+            return bad(
+                "ramp_s",
+                self.ramp_s.to_string(),
+                "give the velocity ramp in s, finite and >= 0 (default 0.002; 0: start at full \
+                 speed)",
+            );
+        }
+        if let Some(dt) = self.target_time_step_s
+            && !(dt.is_finite() && dt > 0.0)
+        {
+            return bad(
+                "target_time_step_s",
+                dt.to_string(),
+                "give the time step of the mass scaling in s, finite and > 0 (e.g. 1e-6), or \
+                 leave it out for the physical masses",
+            );
+        }
+        if !(self.damping_per_s.is_finite() && self.damping_per_s >= 0.0) {
+            return bad(
+                "damping_per_s",
+                self.damping_per_s.to_string(),
+                "give the mass-proportional damping in 1/s, finite and >= 0 (default 0: none)",
+            );
+        }
+        if !(self.safety > 0.0 && self.safety <= 1.0) {
+            return bad(
+                "safety",
+                self.safety.to_string(),
+                "give the fraction of the stable step in (0, 1] (default 0.9)",
+            );
+        }
+        match self.record_every {
+            Some(RecordEvery::Steps(0)) => {
+                return bad(
+                    "record_every",
+                    "Steps(0)".into(),
+                    "give a number of steps > 0, e.g. Steps(100), or ControlMm(0.01)",
+                );
+            }
+            Some(RecordEvery::ControlMm(d)) if !(d.is_finite() && d > 0.0) => {
+                return bad(
+                    "record_every",
+                    format!("ControlMm({d})"),
+                    "give a control-gauge interval in mm, finite and > 0, e.g. ControlMm(0.01)",
+                );
+            }
+            _ => {}
+        }
+        if self.max_steps == 0 {
+            return bad(
+                "max_steps",
+                "0".into(),
+                "give a step limit > 0 (default 20000000), or leave it out",
+            );
+        }
+        Ok(())
+    }
 }
 
 /// The solver of a run.
@@ -164,7 +320,7 @@ pub struct ExplicitRun {
 pub enum SolverSpec {
     /// Path-following quasi-static solver (`crate::quasi_static`).
     QuasiStatic(QuasiStaticRun),
-    /// Explicit dynamics (not yet available for the test set-ups: `ldpmf run` says so).
+    /// Explicit dynamics (`crate::explicit_system`; docs/design/explicit-run.md).
     Explicit(ExplicitRun),
 }
 
@@ -194,7 +350,7 @@ fn default_fpz_at() -> Vec<f64> {
     vec![0.1, 1.0]
 }
 
-/// Outputs of `ldpmf run` (docs/drafts/run.md). Values of the control gauge in mm; each output
+/// Outputs of `ldpmf run` (docs/user-guide.md). Values of the control gauge in mm; each output
 /// is taken at the first converged step at or beyond the value (first passage).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -463,12 +619,8 @@ impl Scenario {
                 ("QuasiStatic", q.control, q.target_mm)
             }
             SolverSpec::Explicit(e) => {
-                if !(e.loading_rate_mm_per_s.is_finite() && e.loading_rate_mm_per_s > 0.0) {
-                    return Err(field(
-                        "solver.Explicit.loading_rate_mm_per_s",
-                        e.loading_rate_mm_per_s.to_string(),
-                        "give a speed > 0 mm/s".into(),
-                    ));
+                if let Err((f, v, fix)) = e.check() {
+                    return Err(field(&f, v, fix));
                 }
                 ("Explicit", e.control, e.target_mm)
             }

@@ -189,8 +189,56 @@ fn quasi_static_options_errors_name_the_field() {
     bad(
         QuasiStaticOptions {
             acceptance_tolerance: 1e-5,
-            ..base
+            ..base.clone()
         },
         "acceptance_tolerance",
     );
+    bad(
+        QuasiStaticOptions {
+            average_reference: 2.0,
+            ..base.clone()
+        },
+        "average_reference",
+    );
+    bad(
+        QuasiStaticOptions {
+            bridge_viscosity: 0.0,
+            ..base
+        },
+        "bridge_viscosity",
+    );
+}
+
+/// Deep into the softening tail (CMOD 0.4 mm, the load down to a few % of the peak), where the
+/// residual reference is the time-averaged load (module doc of `quasi_static`, "Convergence"):
+/// every step on the prescribed CMOD, the load falling, the energy balance within 1 %.
+#[test]
+fn quasi_static_small_beam_softening_tail_to_cmod_0_4() {
+    let mut b = beam();
+    let cmod = b.cmod;
+    let o = options(&b, 0.4);
+    let (recs, stats) = run(&mut b, o);
+    let peak = recs.iter().map(|r| r.reaction_n).fold(f64::MIN, f64::max);
+    let last = recs.last().unwrap();
+    eprintln!(
+        "tail: {} steps, peak {peak:.1} N, last {:.1} N at CMOD {:.4} mm; {stats:?}",
+        recs.len(),
+        last.reaction_n,
+        last.gauges[cmod]
+    );
+    assert!((last.gauges[cmod] - 0.4).abs() < 1e-9);
+    assert!(
+        last.reaction_n > 0.0 && last.reaction_n < 0.1 * peak,
+        "tail load {} vs peak {peak}",
+        last.reaction_n
+    );
+    for r in &recs {
+        assert!(
+            r.balance_error_percent().abs() < 1.0,
+            "step {}: energy balance {:.3} %",
+            r.step,
+            r.balance_error_percent()
+        );
+    }
+    assert!(stats.worst_accepted_residual <= 5e-2);
 }

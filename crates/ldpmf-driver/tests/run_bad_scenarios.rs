@@ -85,12 +85,6 @@ fn run_bad_panel_test_on_prism() {
 }
 
 #[test]
-fn run_bad_explicit_solver_is_reported_unsupported() {
-    let e = error_of("scenario_run_explicit.ron");
-    has(&e, &["`solver`", "Explicit", "QuasiStatic"]);
-}
-
-#[test]
 fn run_bad_target_inside_options() {
     let e = error_of("scenario_run_target_in_options.ron");
     has(

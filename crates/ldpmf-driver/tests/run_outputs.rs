@@ -2,27 +2,16 @@
 //! output file is written, the EN 14651 table agrees with the curve (f_L recomputed here from
 //! curve.csv by the EN 14651 §9 definition), and curve.csv has the same bytes with 1 and 2
 //! threads. With fibers the quasi-static solver stops early today (no convergence at the onset
-//! of cracking, docs/drafts/run.md): the second test checks that the command then writes
+//! of cracking, docs/user-guide.md): the second test checks that the command then writes
 //! everything up to the last converged step and exits with the solver's message.
+
+mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::{BEAM_RUN_FILES, assert_files_written, data, scratch};
 use ldpmf_driver::commands::run::{RunSettings, run_scenario_file};
 use ldpmf_driver::history::History;
-
-fn data(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data")
-        .join(p)
-}
-
-/// A scratch folder of this test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("ldpmf_run_test_{}_{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// Writes the tiny-beam scenario into `dir` and returns its path: plain, or with fibers 20 x
 /// 0.5 mm at V_f 0.5 % (a matching SF-like fiber material) and solver options that give up
@@ -78,7 +67,7 @@ fn tiny_scenario(dir: &Path, fibers: bool) -> PathBuf {
 
 #[test]
 fn run_tiny_beam_writes_every_file_en14651_consistent_same_bits_1_2_threads() {
-    let dir = scratch("outputs");
+    let dir = scratch("run_test", "outputs");
     let scenario = tiny_scenario(&dir, false);
     let mut reports = Vec::new();
     for threads in [1, 2] {
@@ -94,26 +83,8 @@ fn run_tiny_beam_writes_every_file_en14651_consistent_same_bits_1_2_threads() {
         reports.push(r);
     }
     let out = dir.join("out1");
-    for f in [
-        "scenario.ron",
-        "curve.csv",
-        "curve.png",
-        "curve.svg",
-        "en14651.csv",
-        "en14651.md",
-        "fpz.csv",
-        "snapshots.pvd",
-        "snapshot_000_facets.vtu",
-        "snapshot_000_nodes.vtu",
-        "snapshot_001_facets.vtu",
-        "summary.md",
-    ] {
-        let p = out.join(f);
-        let len = std::fs::metadata(&p)
-            .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-            .len();
-        assert!(len > 0, "{} is empty", p.display());
-    }
+    assert_files_written(&out, &BEAM_RUN_FILES);
+    assert_files_written(&out, &["en14651.csv", "en14651.md"]);
     assert!(!out.join("astm_c1550.csv").exists());
     let r = &reports[0];
     assert!(!out.join("fibers_bands.csv").exists(), "plain beam");
@@ -165,7 +136,7 @@ fn run_tiny_beam_writes_every_file_en14651_consistent_same_bits_1_2_threads() {
 /// last converged step is written, the exit status is non-zero and stderr has the message.
 #[test]
 fn run_command_solver_stop_writes_up_to_last_converged_step() {
-    let dir = scratch("stop");
+    let dir = scratch("run_test", "stop");
     let scenario = tiny_scenario(&dir, true);
     let out = dir.join("out");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpmf"))

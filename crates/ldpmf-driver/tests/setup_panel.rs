@@ -81,7 +81,7 @@ fn round_panel_pad_reactions_sum_to_the_load_and_are_equal() {
         // The bottom centre follows the disc within 10 % (the thin-plate picture). It moves a
         // little MORE than the disc (1.027 mm for the flat disc): the disc is glued to its
         // nodes (bilateral), its contact force concentrates on the rim and pulls the centre
-        // nodes up, so the plate thickens there (docs/drafts/setups.md).
+        // nodes up, so the plate thickens there (docs/design/setups.md).
         assert!((defl - 1.0).abs() < 0.1, "central deflection {defl}");
     }
 }

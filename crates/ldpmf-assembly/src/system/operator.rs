@@ -281,6 +281,14 @@ impl StiffnessPattern {
         self.n
     }
 
+    /// The diagonal of a matrix assembled on this pattern (0 where the pattern has none).
+    pub fn diagonal(&self, k: &SparseColMat<usize, f64>) -> Vec<f64> {
+        let v = k.val();
+        (0..self.n)
+            .map(|j| self.position(j, j).map_or(0.0, |p| v[p]))
+            .collect()
+    }
+
     #[inline]
     fn position(&self, row: usize, col: usize) -> Option<usize> {
         let r = &self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]];
@@ -293,6 +301,17 @@ impl StiffnessPattern {
         &self,
         sys: &StructuralSystem,
         moduli: &[FacetModuli],
+    ) -> Result<SparseColMat<usize, f64>, SystemError> {
+        self.assemble_shifted(sys, moduli, None)
+    }
+
+    /// [`Self::assemble`] plus `shift[j]` on every diagonal entry (e.g. a pseudo-viscous term
+    /// of the quasi-static solver's bridge), N/mm or N mm.
+    pub fn assemble_shifted(
+        &self,
+        sys: &StructuralSystem,
+        moduli: &[FacetModuli],
+        shift: Option<&[f64]>,
     ) -> Result<SparseColMat<usize, f64>, SystemError> {
         let model = &sys.model;
         check_len("facet moduli", moduli.len(), model.n_facets())?;
@@ -367,6 +386,14 @@ impl StiffnessPattern {
                             add(za, off + 3 * el.nodes[b / 3] + b % 3, v, &mut values);
                         }
                     }
+                }
+            }
+        }
+        if let Some(shift) = shift {
+            check_len("diagonal shift", shift.len(), self.n)?;
+            for (j, sj) in shift.iter().enumerate() {
+                if let Some(p) = self.position(j, j) {
+                    values[p] += sj;
                 }
             }
         }

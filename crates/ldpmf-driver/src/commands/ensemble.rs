@@ -16,7 +16,9 @@ use std::path::PathBuf;
 
 use crate::plot::{Chart, Series, write_png};
 use crate::postprocess::en14651::En14651Result;
-use crate::postprocess::ensemble::{Curve, ensemble_curves, stats_markdown, table_stats};
+use crate::postprocess::ensemble::{
+    Curve, EnsembleCurve, ensemble_curves, stats_markdown, table_stats,
+};
 
 use super::run::{RunReport, RunSettings, TestKind, model_code_line, run_scenario_file};
 
@@ -94,6 +96,38 @@ pub fn run(args: Args) -> crate::CliResult {
     Ok(())
 }
 
+/// The series of an ensemble figure, load in kN: the mean (legend `mean_label`), min and max
+/// of `e` (the band of `postprocess::ensemble::ensemble_curves`, load in N), then one curve
+/// per run from `runs`: (legend, control abscissa in mm, load in N).
+pub fn ensemble_series<'a>(
+    e: &EnsembleCurve,
+    mean_label: String,
+    runs: impl IntoIterator<Item = (String, &'a [f64], &'a [f64])>,
+) -> Vec<Series> {
+    let kn = |x: &[f64], load_n: &[f64]| -> Vec<(f64, f64)> {
+        x.iter().zip(load_n).map(|(a, b)| (*a, b * 1e-3)).collect()
+    };
+    let mut series = vec![
+        Series {
+            label: mean_label,
+            points: kn(&e.x, &e.mean),
+        },
+        Series {
+            label: "min".into(),
+            points: kn(&e.x, &e.min),
+        },
+        Series {
+            label: "max".into(),
+            points: kn(&e.x, &e.max),
+        },
+    ];
+    series.extend(runs.into_iter().map(|(label, x, load_n)| Series {
+        label,
+        points: kn(x, load_n),
+    }));
+    series
+}
+
 fn io(path: &std::path::Path, e: impl std::fmt::Display) -> String {
     format!("{}: cannot write it: {e}", path.display())
 }
@@ -136,29 +170,14 @@ pub fn write_ensemble(reports: &[RunReport], out: &std::path::Path) -> Result<Ve
                     1,
                 );
             std::fs::write(&p, csv).map_err(|er| io(&p, er))?;
-            let kn = |v: &[f64]| -> Vec<(f64, f64)> {
-                e.x.iter().zip(v).map(|(a, b)| (*a, b * 1e-3)).collect()
-            };
-            let mut series = vec![
-                Series {
-                    label: "mean".into(),
-                    points: kn(&e.mean),
-                },
-                Series {
-                    label: "min".into(),
-                    points: kn(&e.min),
-                },
-                Series {
-                    label: "max".into(),
-                    points: kn(&e.max),
-                },
-            ];
-            for (r, (x, y)) in reports.iter().zip(xs.iter().zip(&ys)) {
-                series.push(Series {
-                    label: format!("seed {}", r.seed),
-                    points: x.iter().zip(y).map(|(a, b)| (*a, b * 1e-3)).collect(),
-                });
-            }
+            let series = ensemble_series(
+                &e,
+                "mean".into(),
+                reports
+                    .iter()
+                    .zip(xs.iter().zip(&ys))
+                    .map(|(r, (x, y))| (format!("seed {}", r.seed), x.as_slice(), y.as_slice())),
+            );
             let chart = Chart {
                 title: format!("ensemble of {} meso-structures", reports.len()),
                 x_label: if first.kind == TestKind::Beam {

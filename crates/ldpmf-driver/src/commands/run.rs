@@ -1,12 +1,15 @@
 //! `ldpmf run SCENARIO.ron [--seed N] [--out DIR] [--threads N]` (issue #7): generates the
 //! meso-structure, attaches the fibers, builds the test set-up (EN 14651 beam or round panel,
-//! `crate::setup`), runs the quasi-static solver (`crate::quasi_static`) and post-processes
-//! (`crate::postprocess`). Writes into DIR:
+//! `crate::setup`), runs the quasi-static solver (`crate::quasi_static`) or the explicit one
+//! (`crate::explicit_system`, `solver: Explicit(...)`; docs/design/explicit-run.md) and
+//! post-processes (`crate::postprocess`). Both solvers feed one record path (`Record`:
+//! load, gauges, energies and the solver's own columns) into the same outputs. Writes into
+//! DIR:
 //!
 //! | file | content |
 //! |---|---|
 //! | `scenario.ron` | the scenario as run (paths absolute, seed as used) |
-//! | `curve.csv` | per converged step: step, CMOD (beams), deflection, load, λ, energies, iterations |
+//! | `curve.csv` | per recorded state: step, CMOD (beams), deflection, load, λ, energies; quasi-static: iterations, Krylov iterations, residual; explicit: time, kinetic energy, damping work |
 //! | `curve.png`, `curve.svg` | load (kN) against CMOD (beams) or central deflection (panels) |
 //! | `en14651.csv`, `en14651.md` | beams: f_L, f_R,1..4 (EN 14651 §9), fib MC2010 class |
 //! | `astm_c1550.csv`, `astm_c1550.md` | panels: energy to 5, 10, 20, 40 mm (ASTM C1550) |
@@ -15,8 +18,9 @@
 //! | `snapshots.pvd`, `snapshot_*_{facets,nodes,fe}.vtu` | ParaView series |
 //! | `summary.md` | the tables, wall times, solver statistics |
 //!
-//! Outputs "at" a control value are taken at the first converged step whose control gauge is
-//! at or beyond it (first passage; the step's own value is written next to the asked one).
+//! Outputs "at" a control value are taken at the first converged step (quasi-static) or the
+//! first time step (explicit; that state is always recorded) whose control gauge is at or
+//! beyond it (first passage; the step's own value is written next to the asked one).
 //! If the solver stops without convergence, everything up to the last converged step is
 //! written and [`RunReport::solver_error`] holds the message (the command then fails).
 
@@ -25,6 +29,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use ldpmf_assembly::constraint::PiecewiseLinear;
 use ldpmf_assembly::system::StructuralSystem;
 use ldpmf_constitutive::fiber::{CrossingStatus, FiberLaw, FiberParams, SideLaw};
 use ldpmf_constitutive::matrix::MatrixParams;
@@ -32,6 +37,10 @@ use ldpmf_geometry::mesostructure::Mesostructure;
 use ldpmf_geometry::tessellation::Facet;
 use ldpmf_geometry::vtk::{self, PvdCollection};
 
+use crate::explicit::{ExplicitOptions, MassScaling};
+use crate::explicit_system::{
+    ExplicitSystemError, ExplicitSystemSolver, PartMass, constant_rate_history,
+};
 use crate::history::History;
 use crate::plot::{Chart, Series, write_png, write_svg};
 use crate::postprocess::astm_c1550::{self, AstmC1550Result};
@@ -45,7 +54,10 @@ use crate::postprocess::fpz::{
 use crate::postprocess::model_code::{self, VariationKnowledge};
 use crate::postprocess::{Axis, PointMm};
 use crate::quasi_static::{QuasiStaticError, QuasiStaticSolver, SolverStats, StepRecord};
-use crate::scenario::{Control, Scenario, ScenarioError, SolverSpec, TestSpec};
+use crate::scenario::{
+    Control, ExplicitRun, QuasiStaticRun, RecordEvery, Scenario, ScenarioError, SolverSpec,
+    TestSpec,
+};
 use crate::setup::{
     BeamSystem, PanelSystem, SetupError, beam::beam_mesostructure_spec, build_beam, build_panel,
     panel::panel_mesostructure_spec,
@@ -135,7 +147,29 @@ pub enum RunError {
         /// The solver error.
         source: Box<QuasiStaticError>,
     },
-    /// The solver is not available for this test.
+    /// The explicit solver cannot start (masses, stable step, options).
+    #[error("scenario file {scenario}: explicit solver: {source}")]
+    Explicit {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The solver error.
+        source: Box<ExplicitSystemError>,
+    },
+    /// An explicit setting does not fit the model (e.g. the step limit is below the steps the
+    /// run needs).
+    #[error("scenario file {scenario}: `{field}` = {value}: {fix}")]
+    ExplicitSettings {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// The field, e.g. `solver.Explicit.max_steps`.
+        field: &'static str,
+        /// The value given (printed).
+        value: String,
+        /// What is wrong and the fix.
+        fix: String,
+    },
+    /// The solver is not available for this test (kept for callers; no set-up answers it
+    /// today).
     #[error("scenario file {scenario}: `solver` = {solver}: {fix}")]
     Unsupported {
         /// The scenario file.
@@ -254,6 +288,53 @@ pub struct RunReport {
     /// The solver's error if it stopped before the target (everything up to the last converged
     /// step is written).
     pub solver_error: Option<String>,
+    /// Which solver ran.
+    pub solver: SolverKind,
+    /// Explicit runs: steps, time step, masses, energy checks (`None` for quasi-static runs,
+    /// whose statistics are [`RunReport::stats`]).
+    pub explicit: Option<ExplicitStats>,
+}
+
+/// The solver of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverKind {
+    /// `crate::quasi_static` (path following on the control gauge).
+    QuasiStatic,
+    /// `crate::explicit_system` (central differences, constant loading rate).
+    Explicit,
+}
+
+/// Statistics of an explicit run (docs/design/explicit-run.md). Energies in N mm.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ExplicitStats {
+    /// Time steps done.
+    pub steps: u64,
+    /// Time step Δt, s.
+    pub dt_s: f64,
+    /// The stable step of the physical masses × safety, s (= Δt without mass scaling).
+    pub dt_physical_s: f64,
+    /// Mass added by the scaling over the physical translational mass, %.
+    pub added_mass_percent: f64,
+    /// Mass per part (LDPM, FE materials).
+    pub parts: Vec<PartMass>,
+    /// Simulated time of the last recorded state, s.
+    pub end_time_s: f64,
+    /// Speed of the loading device, mm/s.
+    pub loading_rate_mm_per_s: f64,
+    /// Mean wall time per step, ms.
+    pub ms_per_step: f64,
+    /// Largest W_kin / W_ext over the records with W_ext >= 1 % of the final W_ext (the
+    /// quasi-static check: small means inertia played no part).
+    pub kinetic_to_external_max: f64,
+    /// W_kin / W_ext at the record of the peak load.
+    pub kinetic_to_external_at_peak: f64,
+    /// W_kin / W_ext at the last record.
+    pub kinetic_to_external_final: f64,
+    /// Largest |energy balance error| (`balance_error_percent` of curve.csv) over the records
+    /// with W_ext >= 1 % of the final W_ext, %.
+    pub balance_error_max_percent: f64,
+    /// Energy balance error at the last record, %.
+    pub balance_error_final_percent: f64,
 }
 
 /// `ldpmf run`.
@@ -299,8 +380,15 @@ impl RunReport {
             .values("load_n")
             .map(|v| v.iter().fold(0.0f64, |a, b| a.max(*b)))
             .unwrap_or(0.0);
+        let steps = match &self.explicit {
+            Some(x) => format!(
+                "{} explicit steps of {:.3e} s ({steps} recorded)",
+                x.steps, x.dt_s
+            ),
+            None => format!("{steps} steps"),
+        };
         format!(
-            "seed {}: {steps} steps to {} = {last:.4} mm, peak load {:.1} N, {:.1} s; written to {}",
+            "seed {}: {steps} to {} = {last:.4} mm, peak load {:.1} N, {:.1} s; written to {}",
             self.seed,
             self.abscissa,
             peak,
@@ -336,7 +424,95 @@ impl Built {
     }
 }
 
-/// Per-step outputs kept while the solver runs.
+/// The solver's own columns of a record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum SolverColumns {
+    /// Quasi-static: corrections, Krylov iterations and relative residual of the step.
+    QuasiStatic {
+        iterations: usize,
+        cg_iterations: usize,
+        residual: f64,
+    },
+    /// Explicit: simulated time (s), kinetic energy and damping work (N mm).
+    Explicit {
+        time_s: f64,
+        kinetic_energy: f64,
+        damping_work: f64,
+    },
+}
+
+/// One recorded state of either solver: a row of curve.csv and the state every output "at a
+/// control value" is taken from. Energies in N mm, lengths in mm, forces in N.
+#[derive(Debug, Clone, Copy)]
+struct Record<'a> {
+    /// Quasi-static: converged step (1-based); explicit: time-step index n (t = n Δt).
+    step: usize,
+    /// Load factor λ (mm of the loading pattern).
+    lambda: f64,
+    /// The load, N.
+    reaction_n: f64,
+    /// Every gauge, mm.
+    gauges: &'a [f64],
+    external_work: f64,
+    elastic_energy: f64,
+    dissipated_energy: f64,
+    /// Dissipated since the previous record.
+    step_dissipation: f64,
+    /// (W_ext − E_el − E_diss [− W_kin − W_damp]) / scale, %.
+    balance_error_percent: f64,
+    solver: SolverColumns,
+}
+
+impl<'a> Record<'a> {
+    fn quasi_static(rec: &'a StepRecord) -> Self {
+        Record {
+            step: rec.step,
+            lambda: rec.lambda,
+            reaction_n: rec.reaction_n,
+            gauges: &rec.gauges,
+            external_work: rec.external_work,
+            elastic_energy: rec.elastic_energy,
+            dissipated_energy: rec.dissipated_energy,
+            step_dissipation: rec.step_dissipation,
+            balance_error_percent: rec.balance_error_percent(),
+            solver: SolverColumns::QuasiStatic {
+                iterations: rec.iterations,
+                cg_iterations: rec.cg_iterations,
+                residual: rec.residual,
+            },
+        }
+    }
+}
+
+/// The columns of curve.csv for `solver` (`cmod`: the test has a CMOD gauge).
+fn curve_columns(solver: SolverKind, cmod: bool) -> Vec<String> {
+    let mut columns: Vec<String> = vec!["step".into()];
+    if cmod {
+        columns.push("cmod_mm".into());
+    }
+    let own: &[&str] = match solver {
+        SolverKind::QuasiStatic => &["iterations", "krylov_iterations", "residual"],
+        SolverKind::Explicit => &["time_s", "kinetic_energy_nmm", "damping_work_nmm"],
+    };
+    for c in [
+        "deflection_mm",
+        "load_n",
+        "lambda_mm",
+        "external_work_nmm",
+        "elastic_energy_nmm",
+        "dissipated_energy_nmm",
+        "step_dissipation_nmm",
+        "balance_error_percent",
+    ]
+    .iter()
+    .chain(own)
+    {
+        columns.push((*c).into());
+    }
+    columns
+}
+
+/// Outputs kept while the solver runs (fed by [`Record`]s of either solver).
 struct StepOutputs<'a> {
     out_dir: &'a Path,
     facets: &'a [Facet],
@@ -345,6 +521,8 @@ struct StepOutputs<'a> {
     cmod_gauge: Option<usize>,
     deflection_gauge: usize,
     curve: History,
+    /// When curve.csv was last written.
+    curve_written: Option<Instant>,
     vtu_at: Vec<f64>,
     vtu_next: usize,
     pvd: PvdCollection,
@@ -353,7 +531,7 @@ struct StepOutputs<'a> {
     fpz_next: usize,
     fpz_options: FpzOptions,
     fpz: Vec<FpzRow>,
-    /// Dissipated energy of every facet at the previous step, N mm.
+    /// Dissipated energy of every facet at the previous record, N mm.
     prev_dissipated: Vec<f64>,
     cur_dissipated: Vec<f64>,
     prev_control: f64,
@@ -363,8 +541,24 @@ struct StepOutputs<'a> {
     target: f64,
 }
 
+/// curve.csv is rewritten during the run at most this often (s of wall time), so that a
+/// long run can be followed and a killed one keeps its curve; the final file is complete.
+const CURVE_REWRITE_S: f64 = 1.0;
+
 impl StepOutputs<'_> {
-    fn on_step(&mut self, rec: &StepRecord, sys: &StructuralSystem) {
+    /// The next control value (mm) at which an output (FPZ or VTU) is still due.
+    fn next_event_mm(&self) -> Option<f64> {
+        let f = self.fpz_at.get(self.fpz_next).copied();
+        let v = self.vtu_at.get(self.vtu_next).copied();
+        match (f, v) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// Records one state (`sys` holds it, committed): curve row, FPZ and VTU outputs whose
+    /// control value it reaches first, progress.
+    fn on_record(&mut self, rec: &Record, sys: &StructuralSystem) {
         let control = rec.gauges[self.control_gauge];
         let mut row = vec![rec.step as f64];
         if let Some(c) = self.cmod_gauge {
@@ -378,19 +572,33 @@ impl StepOutputs<'_> {
             rec.elastic_energy,
             rec.dissipated_energy,
             rec.step_dissipation,
-            rec.balance_error_percent(),
-            rec.iterations as f64,
-            rec.cg_iterations as f64,
-            rec.residual,
+            rec.balance_error_percent,
         ]);
-        // curve.csv is rewritten after every step so that a long run can be followed (and a
-        // killed one keeps its curve); the final file is the same.
+        match rec.solver {
+            SolverColumns::QuasiStatic {
+                iterations,
+                cg_iterations,
+                residual,
+            } => row.extend_from_slice(&[iterations as f64, cg_iterations as f64, residual]),
+            SolverColumns::Explicit {
+                time_s,
+                kinetic_energy,
+                damping_work,
+            } => row.extend_from_slice(&[time_s, kinetic_energy, damping_work]),
+        }
         let path = self.out_dir.join("curve.csv");
-        if let Err(e) = self
-            .curve
-            .push(row)
-            .and_then(|_| self.curve.write_csv(&path))
-        {
+        let write_now = self
+            .curve_written
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= CURVE_REWRITE_S);
+        let pushed = self.curve.push(row).and_then(|_| {
+            if write_now {
+                self.curve_written = Some(Instant::now());
+                self.curve.write_csv(&path)
+            } else {
+                Ok(())
+            }
+        });
+        if let Err(e) = pushed {
             self.keep(RunError::Output {
                 path,
                 message: e.to_string(),
@@ -433,11 +641,16 @@ impl StepOutputs<'_> {
             self.vtu_next += 1;
             self.snapshot_now(sys, control);
         }
+        self.show_progress(rec.step, control, rec.reaction_n);
+    }
+
+    /// Moves the progress bar (ETA from the control gauge's share of the target).
+    fn show_progress(&self, step: usize, control: f64, load_n: f64) {
         let frac = (control / self.target).clamp(0.0, 1.0);
         self.progress.set_position((1000.0 * frac) as u64);
         self.progress.set_message(format!(
             "step {} control {:.4}/{:.3} mm load {:.1} N",
-            rec.step, control, self.target, rec.reaction_n
+            step, control, self.target, load_n
         ));
     }
 
@@ -621,18 +834,6 @@ pub fn run_scenario_file(path: &Path, settings: &RunSettings) -> Result<RunRepor
     scenario.validate_for_run(path)?;
     let test = scenario.test_or_default(path)?;
     let solver = scenario.solver_or_default(&test);
-    let qs = match &solver {
-        SolverSpec::QuasiStatic(q) => q.clone(),
-        SolverSpec::Explicit(_) => {
-            return Err(RunError::Unsupported {
-                scenario: path.to_path_buf(),
-                solver: "Explicit(...)",
-                fix: "the explicit solver cannot run the EN 14651 / round-panel set-ups yet \
-                      (it works on a bare Model, not on a StructuralSystem with plates and FE end \
-                      zones); use `solver: QuasiStatic(control: Cmod, target_mm: ...)`",
-            });
-        }
-    };
     let material = scenario.material.clone().unwrap_or_default();
     let params = MatrixParams::from_ron_file(&material).map_err(|e| RunError::Material {
         scenario: path.to_path_buf(),
@@ -674,7 +875,7 @@ pub fn run_scenario_file(path: &Path, settings: &RunSettings) -> Result<RunRepor
         .map_err(|e| out_err(&settings.out_dir)(e.to_string()))?;
     pool.install(|| {
         run_in_pool(
-            path, &scenario, &test, &qs, params, fiber_law, settings, threads, t_total,
+            path, &scenario, &test, &solver, params, fiber_law, settings, threads, t_total,
         )
     })
 }
@@ -684,7 +885,7 @@ fn run_in_pool(
     path: &Path,
     scenario: &Scenario,
     test: &TestSpec,
-    qs: &crate::scenario::QuasiStaticRun,
+    solver_spec: &SolverSpec,
     params: MatrixParams,
     fiber_law: Option<FiberLaw>,
     settings: &RunSettings,
@@ -734,13 +935,14 @@ fn run_in_pool(
         Built::Beam(b) => (TestKind::Beam, Some(b.cmod), b.deflection),
         Built::Panel(p) => (TestKind::Panel, None, p.deflection),
     };
-    let control_gauge = match qs.control {
+    let (solver_kind, control, target_mm) = match solver_spec {
+        SolverSpec::QuasiStatic(q) => (SolverKind::QuasiStatic, q.control, q.target_mm),
+        SolverSpec::Explicit(e) => (SolverKind::Explicit, e.control, e.target_mm),
+    };
+    let control_gauge = match control {
         Control::Cmod => cmod_gauge.unwrap_or(deflection_gauge),
         Control::Deflection => deflection_gauge,
     };
-    let mut options = qs.options.clone();
-    options.control_gauge = control_gauge;
-    options.target_mm = qs.target_mm;
     let n_facets = built.system().model.n_facets();
     let sizes = {
         let sys = built.system();
@@ -754,33 +956,7 @@ fn run_in_pool(
             threads,
         }
     };
-    // Solver.
-    let t0 = Instant::now();
-    let mut solver =
-        QuasiStaticSolver::new(built.system(), options).map_err(|e| RunError::Solver {
-            scenario: path.to_path_buf(),
-            source: Box::new(e),
-        })?;
-    let solver_setup_s = t0.elapsed().as_secs_f64();
-    let mut columns: Vec<String> = vec!["step".into()];
-    if cmod_gauge.is_some() {
-        columns.push("cmod_mm".into());
-    }
-    for c in [
-        "deflection_mm",
-        "load_n",
-        "lambda_mm",
-        "external_work_nmm",
-        "elastic_energy_nmm",
-        "dissipated_energy_nmm",
-        "step_dissipation_nmm",
-        "balance_error_percent",
-        "iterations",
-        "krylov_iterations",
-        "residual",
-    ] {
-        columns.push(c.into());
-    }
+    let columns = curve_columns(solver_kind, cmod_gauge.is_some());
     let progress = if settings.progress {
         let pb = ProgressBar::new(1000);
         if let Ok(style) = ProgressStyle::with_template(
@@ -833,6 +1009,7 @@ fn run_in_pool(
         cmod_gauge,
         deflection_gauge,
         curve: History::new(columns),
+        curve_written: None,
         vtu_at: if scenario.outputs.no_vtu {
             Vec::new()
         } else {
@@ -851,16 +1028,22 @@ fn run_in_pool(
         error: None,
         notes: Vec::new(),
         progress,
-        target: qs.target_mm,
+        target: target_mm,
     };
-    let t0 = Instant::now();
-    let result = solver.run(built.system(), |rec, sys| outs.on_step(rec, sys));
-    let solve_s = t0.elapsed().as_secs_f64();
+    let outcome = match solver_spec {
+        SolverSpec::QuasiStatic(q) => {
+            run_quasi_static(built.system(), q, control_gauge, &mut outs, path)?
+        }
+        SolverSpec::Explicit(e) => run_explicit(built.system(), e, control_gauge, &mut outs, path)?,
+    };
     outs.progress.finish_and_clear();
-    let (stats, solver_error) = match result {
-        Ok(s) => (s, None),
-        Err(e) => (solver.stats(), Some(e.to_string())),
-    };
+    let SolverOutcome {
+        stats,
+        explicit,
+        error: solver_error,
+        setup_s: solver_setup_s,
+        solve_s,
+    } = outcome;
     // Last state snapshot (if not the one just written).
     let t0 = Instant::now();
     let sys = built.system();
@@ -911,6 +1094,8 @@ fn run_in_pool(
         sizes,
         notes,
         solver_error,
+        solver: solver_kind,
+        explicit,
     };
     let x = report.curve.values(abscissa).unwrap_or_default();
     let load = report.curve.values("load_n").unwrap_or_default();
@@ -927,7 +1112,7 @@ fn run_in_pool(
     // Files.
     let mut sc = scenario.clone();
     sc.test = Some(test.clone());
-    sc.solver = Some(SolverSpec::QuasiStatic(qs.clone()));
+    sc.solver = Some(solver_spec.clone());
     if let Ok(text) = sc.to_ron_string() {
         write_text(&out_dir.join("scenario.ron"), &text)?;
     }
@@ -992,9 +1177,254 @@ fn run_in_pool(
     report.timings.total_s = t_total.elapsed().as_secs_f64();
     write_text(
         &out_dir.join("summary.md"),
-        &summary_markdown(&report, path, qs.control),
+        &summary_markdown(&report, path, control),
     )?;
     Ok(report)
+}
+
+/// What a solver driver hands back to [`run_in_pool`].
+struct SolverOutcome {
+    /// Quasi-static statistics (default for explicit runs).
+    stats: SolverStats,
+    /// Explicit statistics.
+    explicit: Option<ExplicitStats>,
+    /// Why the solver stopped before the target.
+    error: Option<String>,
+    /// Solver set-up wall time, s.
+    setup_s: f64,
+    /// Stepping wall time (with the per-record outputs), s.
+    solve_s: f64,
+}
+
+/// Runs the quasi-static solver (`crate::quasi_static`) on `sys`, recording every converged
+/// step into `outs`.
+fn run_quasi_static(
+    sys: &mut StructuralSystem,
+    qs: &QuasiStaticRun,
+    control_gauge: usize,
+    outs: &mut StepOutputs,
+    path: &Path,
+) -> Result<SolverOutcome, RunError> {
+    let mut options = qs.options.clone();
+    options.control_gauge = control_gauge;
+    options.target_mm = qs.target_mm;
+    let t0 = Instant::now();
+    let mut solver = QuasiStaticSolver::new(sys, options).map_err(|e| RunError::Solver {
+        scenario: path.to_path_buf(),
+        source: Box::new(e),
+    })?;
+    let setup_s = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let result = solver.run(sys, |rec, sys| {
+        outs.on_record(&Record::quasi_static(rec), sys)
+    });
+    let solve_s = t0.elapsed().as_secs_f64();
+    let (stats, error) = match result {
+        Ok(s) => (s, None),
+        Err(e) => (solver.stats(), Some(e.to_string())),
+    };
+    Ok(SolverOutcome {
+        stats,
+        explicit: None,
+        error,
+        setup_s,
+        solve_s,
+    })
+}
+
+/// Every this many time steps an explicit run moves the progress bar between records.
+const EXPLICIT_PROGRESS_STEPS: u64 = 256;
+
+/// Runs the explicit solver (`crate::explicit_system`) on `sys`: the loading device moves at
+/// the scenario's rate until the control gauge reaches its target; states are recorded by
+/// the recording rule, at the first passage of every output value and at the target
+/// (docs/design/explicit-run.md).
+fn run_explicit(
+    sys: &mut StructuralSystem,
+    ex: &ExplicitRun,
+    control_gauge: usize,
+    outs: &mut StepOutputs,
+    path: &Path,
+) -> Result<SolverOutcome, RunError> {
+    let solver_err = |e: ExplicitSystemError| RunError::Explicit {
+        scenario: path.to_path_buf(),
+        source: Box::new(e),
+    };
+    let t0 = Instant::now();
+    let options = ExplicitOptions {
+        safety: ex.safety,
+        dt: None,
+        mass_scaling: ex
+            .target_time_step_s
+            .map_or(MassScaling::None, MassScaling::TargetStep),
+        damping: ex.damping_per_s,
+    };
+    let mut solver = ExplicitSystemSolver::new(sys, PiecewiseLinear::constant(0.0), &options)
+        .map_err(solver_err)?;
+    let dt = solver.dt;
+    // λ(t) long enough for the step limit (one extra step of margin).
+    let end_s = ex.ramp_s + (ex.max_steps as f64 + 1.0) * dt;
+    solver
+        .set_load_history(
+            constant_rate_history(ex.loading_rate_mm_per_s, ex.ramp_s, end_s)
+                .map_err(solver_err)?,
+        )
+        .map_err(solver_err)?;
+    // A deflection-controlled beam knows its duration (deflection = λ): check the limit now.
+    if ex.control == Control::Deflection && outs.kind == TestKind::Beam {
+        let v = ex.loading_rate_mm_per_s;
+        let ramp_mm = 0.5 * v * ex.ramp_s;
+        let t_end = if ex.target_mm >= ramp_mm {
+            ex.target_mm / v + 0.5 * ex.ramp_s
+        } else {
+            (2.0 * ex.target_mm * ex.ramp_s / v).sqrt()
+        };
+        let needed = (t_end / dt).ceil();
+        if needed > ex.max_steps as f64 {
+            return Err(RunError::ExplicitSettings {
+                scenario: path.to_path_buf(),
+                field: "solver.Explicit.max_steps",
+                value: ex.max_steps.to_string(),
+                fix: format!(
+                    "the run needs about {needed:.0} steps of {dt:.3e} s ({t_end:.4e} s of \
+                     loading to {} mm at {v} mm/s); raise `max_steps`, the loading rate or \
+                     `target_time_step_s` (mass scaling)",
+                    ex.target_mm
+                ),
+            });
+        }
+    }
+    let setup_s = t0.elapsed().as_secs_f64();
+    let rule = ex.record_rule();
+    let mut next_record_mm = match rule {
+        RecordEvery::ControlMm(d) => d,
+        RecordEvery::Steps(_) => f64::INFINITY,
+    };
+    let mut prev_dissipated = 0.0;
+    let mut error = None;
+    let t0 = Instant::now();
+    loop {
+        if solver.step >= ex.max_steps {
+            error = Some(format!(
+                "explicit solver: step limit `solver.Explicit.max_steps` = {} reached at t = \
+                 {:.4e} s with the control gauge at {:.5} mm of {} mm; raise `max_steps`, the \
+                 loading rate or `target_time_step_s`",
+                ex.max_steps, solver.evaluated_time, solver.gauges[control_gauge], ex.target_mm
+            ));
+            break;
+        }
+        if let Err(e) = solver.step(sys) {
+            error = Some(e.to_string());
+            break;
+        }
+        // The state just evaluated and committed: t_n = n Δt.
+        let n = solver.step - 1;
+        let control = solver.gauges[control_gauge];
+        let done = reached(control, ex.target_mm);
+        let event = outs.next_event_mm().is_some_and(|at| reached(control, at));
+        let periodic = match rule {
+            RecordEvery::Steps(k) => n > 0 && n % k == 0,
+            RecordEvery::ControlMm(d) => {
+                if control >= next_record_mm {
+                    next_record_mm = ((control / d).floor() + 1.0) * d;
+                    true
+                } else {
+                    false
+                }
+            }
+        };
+        if done || event || periodic {
+            let e = match solver.energies(sys) {
+                Ok(e) => e,
+                Err(e) => {
+                    error = Some(e.to_string());
+                    break;
+                }
+            };
+            let stored = e.elastic_ldpm + e.elastic_fe + e.dissipated;
+            let w = &e.works;
+            let scale = w.external.abs().max(w.kinetic).max(stored.abs());
+            let balance = if scale > 0.0 {
+                100.0 * (w.external - stored - w.kinetic - w.damping) / scale
+            } else {
+                0.0
+            };
+            let rec = Record {
+                step: n as usize,
+                lambda: solver.lambda,
+                reaction_n: solver.reaction,
+                gauges: &solver.gauges,
+                external_work: w.external,
+                elastic_energy: e.elastic_ldpm + e.elastic_fe,
+                dissipated_energy: e.dissipated,
+                step_dissipation: e.dissipated - prev_dissipated,
+                balance_error_percent: balance,
+                solver: SolverColumns::Explicit {
+                    time_s: solver.evaluated_time,
+                    kinetic_energy: w.kinetic,
+                    damping_work: w.damping,
+                },
+            };
+            prev_dissipated = e.dissipated;
+            outs.on_record(&rec, sys);
+            if outs.error.is_some() {
+                break;
+            }
+        } else if n % EXPLICIT_PROGRESS_STEPS == 0 {
+            outs.show_progress(n as usize, control, solver.reaction);
+        }
+        if done {
+            break;
+        }
+    }
+    let solve_s = t0.elapsed().as_secs_f64();
+    let mut stats = ExplicitStats {
+        steps: solver.step,
+        dt_s: dt,
+        dt_physical_s: solver.dt_critical_physical * ex.safety,
+        added_mass_percent: 100.0 * solver.added_mass_fraction(),
+        parts: solver.parts.clone(),
+        end_time_s: solver.evaluated_time,
+        loading_rate_mm_per_s: ex.loading_rate_mm_per_s,
+        ms_per_step: 1e3 * solve_s / solver.step.max(1) as f64,
+        ..ExplicitStats::default()
+    };
+    energy_checks(&outs.curve, &mut stats);
+    Ok(SolverOutcome {
+        stats: SolverStats::default(),
+        explicit: Some(stats),
+        error,
+        setup_s,
+        solve_s,
+    })
+}
+
+/// The quasi-static checks of an explicit run from its curve: W_kin / W_ext and the energy
+/// balance error over the records with W_ext >= 1 % of the final W_ext, at the peak load and
+/// at the end ([`ExplicitStats`]).
+fn energy_checks(curve: &History, stats: &mut ExplicitStats) {
+    let (Some(w), Some(k), Some(b), Some(p)) = (
+        curve.values("external_work_nmm"),
+        curve.values("kinetic_energy_nmm"),
+        curve.values("balance_error_percent"),
+        curve.values("load_n"),
+    ) else {
+        return;
+    };
+    let Some(&w_final) = w.last() else {
+        return;
+    };
+    let ratio = |i: usize| if w[i] > 0.0 { k[i] / w[i] } else { 0.0 };
+    for i in 0..w.len() {
+        if w[i] >= 0.01 * w_final && w[i] > 0.0 {
+            stats.kinetic_to_external_max = stats.kinetic_to_external_max.max(ratio(i));
+            stats.balance_error_max_percent = stats.balance_error_max_percent.max(b[i].abs());
+        }
+    }
+    let peak = (0..p.len()).fold(0, |m, i| if p[i] > p[m] { i } else { m });
+    stats.kinetic_to_external_at_peak = ratio(peak);
+    stats.kinetic_to_external_final = ratio(w.len() - 1);
+    stats.balance_error_final_percent = b[b.len() - 1];
 }
 
 /// The fib Model Code 2010 class line of EN 14651 results (`model_code::classify_specimens`,
@@ -1073,6 +1503,49 @@ pub fn fpz_csv(rows: &[FpzRow]) -> String {
     s
 }
 
+/// The solver section of summary.md for an explicit run.
+fn explicit_summary(s: &mut String, x: &ExplicitStats, control: Control) {
+    let _ = writeln!(
+        s,
+        "## Solver (explicit central differences, control {}, loading rate {} mm/s)\n\n\
+         | steps | time step s | physical stable step x safety s | added mass % | simulated \
+         time s | ms/step |\n|---|---|---|---|---|---|\n| {} | {:.4e} | {:.4e} | {:.2} | {:.5e} | \
+         {:.3} |\n",
+        control.name(),
+        x.loading_rate_mm_per_s,
+        x.steps,
+        x.dt_s,
+        x.dt_physical_s,
+        x.added_mass_percent,
+        x.end_time_s,
+        x.ms_per_step
+    );
+    let _ = writeln!(
+        s,
+        "Quasi-static check (records with W_ext >= 1 % of the final W_ext):\n\n\
+         | W_kin/W_ext max | W_kin/W_ext at peak load | W_kin/W_ext final | energy balance \
+         error max % | energy balance error final % |\n|---|---|---|---|---|\n\
+         | {:.3e} | {:.3e} | {:.3e} | {:.4} | {:.4} |\n",
+        x.kinetic_to_external_max,
+        x.kinetic_to_external_at_peak,
+        x.kinetic_to_external_final,
+        x.balance_error_max_percent,
+        x.balance_error_final_percent
+    );
+    let _ = writeln!(
+        s,
+        "| part | physical mass t | added mass t | physical stable step s |\n|---|---|---|---|"
+    );
+    for p in &x.parts {
+        let _ = writeln!(
+            s,
+            "| {} | {:.4e} | {:.4e} | {:.4e} |",
+            p.part, p.physical_t, p.added_t, p.dt_critical_physical_s
+        );
+    }
+    s.push('\n');
+}
+
 fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# ldpmf run: {}\n", scenario.display());
@@ -1098,23 +1571,28 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
          |---|---|---|---|---|---|\n| {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |\n",
         t.generation_s, t.setup_s, t.solver_setup_s, t.solve_s, t.output_s, t.total_s
     );
-    let st = &r.stats;
-    let _ = writeln!(
-        s,
-        "## Solver (quasi-static, control {})\n\n| steps | cuts | corrections | residuals | \
-         Krylov iterations | factorizations | residual s | Krylov s | factor s |\n\
-         |---|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
-        control.name(),
-        st.steps,
-        st.cuts,
-        st.iterations,
-        st.residuals,
-        st.cg_iterations,
-        st.factorizations,
-        st.residual_s,
-        st.cg_s,
-        st.factor_s
-    );
+    match &r.explicit {
+        None => {
+            let st = &r.stats;
+            let _ = writeln!(
+                s,
+                "## Solver (quasi-static, control {})\n\n| steps | cuts | corrections | residuals | \
+                 Krylov iterations | factorizations | residual s | Krylov s | factor s |\n\
+                 |---|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
+                control.name(),
+                st.steps,
+                st.cuts,
+                st.iterations,
+                st.residuals,
+                st.cg_iterations,
+                st.factorizations,
+                st.residual_s,
+                st.cg_s,
+                st.factor_s
+            );
+        }
+        Some(x) => explicit_summary(&mut s, x, control),
+    }
     if let Some(e) = &r.en14651 {
         let _ = writeln!(
             s,

@@ -1,7 +1,7 @@
 //! Fibers bridging the main crack, counted per third of the ligament (formulation.md §5.1;
 //! Jin et al. 2016, §4.2–4.3, Fig. 3(b), Tables 5–6, Fig. 6).
 //!
-//! Rules (ours where the paper is silent, documented in `docs/drafts/postprocess.md`):
+//! Rules (ours where the paper is silent, documented in `docs/design/postprocess.md`):
 //! - **The crack**: the crossings whose point lies within `half_width_mm` of the crack plane
 //!   x = x_c (along `crack_axis`), on the ligament y0 ≤ y ≤ y1 (notch tip to top face, along
 //!   `vertical_axis`), with an opening above `min_opening_mm` (strictly; default 0: any

@@ -6,7 +6,7 @@
 //! module) and no solver types, so that the output of any solver (this one, a cross-code
 //! run, an experiment's CSV) can be post-processed. Units: mm, N, MPa, s; energies in J where
 //! the standards report J (1 J = 1000 N·mm). Rules chosen where the standards or the paper
-//! leave a choice are in each module's documentation and in `docs/drafts/postprocess.md`.
+//! leave a choice are in each module's documentation and in `docs/design/postprocess.md`.
 //!
 //! - [`curve`]: validation and the shared first-passage reading of sampled curves.
 //! - [`en14651`]: f_L and f_R,j of a load-CMOD curve.
@@ -23,6 +23,7 @@ pub mod ensemble;
 pub mod fiber_bands;
 pub mod fpz;
 pub mod model_code;
+pub mod panel_cracks;
 
 /// A point in the specimen's frame, mm.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

@@ -107,7 +107,7 @@ pub enum SetupError {
     /// The test file is not valid RON for the test.
     #[error(
         "test file {path}, line {line}, column {column}: {message}. Fix: see \
-         docs/drafts/setups.md for the format (unknown fields are not allowed)"
+         docs/design/setups.md for the format (unknown fields are not allowed)"
     )]
     Parse {
         /// The file.
