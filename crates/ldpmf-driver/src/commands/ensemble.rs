@@ -20,7 +20,9 @@ use crate::postprocess::ensemble::{
     Curve, EnsembleCurve, ensemble_curves, stats_markdown, table_stats,
 };
 
-use super::run::{RunReport, RunSettings, TestKind, model_code_line, run_scenario_file};
+use super::run::{
+    RunOverrides, RunReport, RunSettings, TestKind, model_code_line, run_scenario_file,
+};
 
 /// Arguments of `ldpmf ensemble`.
 #[derive(Debug, clap::Args)]
@@ -36,12 +38,9 @@ pub struct Args {
     /// Output directory; default `runs/<scenario name>-ensemble`.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Threads per run (default: all cores); the results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Replace the solver's final value of the control gauge, mm.
-    #[arg(long)]
-    pub target_mm: Option<f64>,
+    /// Threads and a short-run target.
+    #[command(flatten)]
+    pub overrides: RunOverrides,
 }
 
 /// Points of the common grid of `ensemble.csv`.
@@ -71,9 +70,9 @@ pub fn run(args: Args) -> crate::CliResult {
         let settings = RunSettings {
             seed: Some(seed),
             out_dir: out.join(format!("seed-{seed}")),
-            threads: args.threads,
+            threads: args.overrides.threads,
             progress: true,
-            target_mm: args.target_mm,
+            target_mm: args.overrides.target_mm,
         };
         let r = run_scenario_file(&args.scenario, &settings)?;
         eprintln!("{}", r.one_line());

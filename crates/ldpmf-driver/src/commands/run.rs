@@ -74,7 +74,15 @@ pub struct Args {
     /// Output directory (created if missing); default `runs/<scenario name>`.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Number of threads (default: all cores); the results do not depend on it.
+    /// Threads and a short-run target.
+    #[command(flatten)]
+    pub overrides: RunOverrides,
+}
+
+/// Options of every run, shared by `ldpmf run` and `ldpmf ensemble`.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct RunOverrides {
+    /// Threads per run (default: all cores); the results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// Replace the solver's final value of the control gauge, mm (e.g. a short run).
@@ -350,9 +358,9 @@ pub fn run(args: Args) -> crate::CliResult {
     let settings = RunSettings {
         seed: args.seed,
         out_dir: out,
-        threads: args.threads,
+        threads: args.overrides.threads,
         progress: true,
-        target_mm: args.target_mm,
+        target_mm: args.overrides.target_mm,
     };
     let report = run_scenario_file(&args.scenario, &settings)?;
     eprintln!("{}", report.one_line());
