@@ -40,7 +40,7 @@ pub const FPZ_AT_MM: [f64; 2] = [0.1, 1.0];
 pub const RATIO_CMOD_MM: f64 = 0.8;
 /// The paper's FPZ power threshold as a fraction of the largest facet power at the peak
 /// load of the plain beam (paper §5: 0.001 J/s "equals to 1.24 % of the maximum" there).
-pub const FPZ_POWER_FRACTION_OF_PEAK_MAX: f64 = 0.0124;
+pub const FPZ_POWER_FRACTION_OF_PEAK_MAX: f64 = ldpmf_driver::scenario::FPZ_POWER_FRACTION_OF_PEAK;
 /// Relative tolerance of "our counts against Table 6" (issue #7: within 15 %).
 pub const COUNT_TOLERANCE: f64 = 0.15;
 

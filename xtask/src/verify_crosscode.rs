@@ -64,6 +64,10 @@ pub struct Args {
     /// Quasi-static: largest CMOD increment, mm.
     #[arg(long, default_value_t = 0.02)]
     pub qs_max_increment: f64,
+    /// Quasi-static: fill-reducing ordering of the preconditioner's factor, `auto` (the
+    /// smaller of the two, the solver's default), `nd` (nested dissection) or `amd`.
+    #[arg(long, default_value = "auto")]
+    pub qs_ordering: String,
 }
 
 fn tolerance(test: TestName) -> f64 {
@@ -602,7 +606,16 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         .cmod
         .ok_or("tpb deck: no relative (CMOD) gauge in exporters.inp")?;
     let mut sys = sb.system;
+    let ordering = match args.qs_ordering.as_str() {
+        "auto" => ldpmf_driver::quasi_static::Ordering::Auto,
+        "nd" => ldpmf_driver::quasi_static::Ordering::NestedDissection,
+        "amd" => ldpmf_driver::quasi_static::Ordering::Amd,
+        other => {
+            return Err(format!("--qs-ordering {other}: give `auto`, `nd` or `amd`").into());
+        }
+    };
     let opts = QuasiStaticOptions {
+        ordering,
         control_gauge: cmod,
         target_mm: 3.0,
         initial_increment_mm: 0.002,

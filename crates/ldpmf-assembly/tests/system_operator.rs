@@ -125,7 +125,7 @@ fn system_facet_tangent_predicts_the_stress_change_along_the_path() {
     let ub = model_common::field(&model, 3.5e-3);
     model.trial_forces(&ub, &mut f).unwrap();
     let mut t = vec![FacetTangent::diagonal(0.0, 0.0); model.n_facets()];
-    trial_tangents_into(&model, &mut t);
+    trial_tangents_into(&model, true, &mut t);
     let uc = model_common::field(&model, 3.5e-3 * (1.0 + 1e-7));
     let (mut err2, mut act2, mut damaged) = (0.0, 0.0, 0);
     for (k, tk) in t.iter().enumerate() {

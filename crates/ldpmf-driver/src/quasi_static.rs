@@ -58,10 +58,10 @@
 
 use std::time::Instant;
 
-use faer::linalg::solvers::Solve;
-use ldpmf_assembly::faer::sparse::SparseColMat;
-use ldpmf_assembly::faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use ldpmf_assembly::faer::{self, Mat, Side};
+mod preconditioner;
+use preconditioner::Preconditioner;
+
+use ldpmf_assembly::faer;
 use ldpmf_assembly::model::stiffness::FacetModuli;
 use ldpmf_assembly::system::operator::{StiffnessOperator, StiffnessPattern};
 use ldpmf_assembly::system::{FacetTangent, StructuralSystem, SystemError, trial_tangents_into};
@@ -140,6 +140,14 @@ pub struct QuasiStaticOptions {
     /// "Convergence"): R_ref = max(|R|, 0.01 R_peak, this × mean |R| of the converged steps);
     /// 0: the current load only.
     pub average_reference: f64,
+    /// Fill-reducing ordering of the preconditioner's factor (default `Auto`: the smaller of
+    /// nested dissection and AMD).
+    pub ordering: Ordering,
+    /// Newton: include the fibers' opening stiffness in the facet tangents (default true;
+    /// `ldpmf_assembly::system::tangent`, "Fibers"). `false` leaves the fibers out of the
+    /// iteration matrix (they stay in every residual): slower convergence once fibers carry
+    /// the load; kept for comparison.
+    pub fiber_tangent: bool,
 }
 
 /// Floating-point format of the preconditioner's factor.
@@ -151,66 +159,18 @@ pub enum Precision {
     F32,
 }
 
-/// The Cholesky factor M = L Lᵀ that preconditions the corrections, in f64 or f32
-/// ([`QuasiStaticOptions::preconditioner_precision`]), with its solve buffer.
-enum Preconditioner {
-    F64(Llt<usize, f64>, Mat<f64>),
-    F32(Llt<usize, f32>, Mat<f32>),
-}
-
-impl Preconditioner {
-    /// Numeric factorization of the lower triangle `k` on the reused symbolic analysis.
-    fn factorize(
-        symbolic: &SymbolicLlt<usize>,
-        k: &SparseColMat<usize, f64>,
-        precision: Precision,
-    ) -> Result<Self, QuasiStaticError> {
-        let fail = |e: &dyn std::fmt::Debug| QuasiStaticError::Factorization {
-            detail: format!("{e:?}"),
-        };
-        let n = k.nrows();
-        match precision {
-            Precision::F64 => Ok(Self::F64(
-                Llt::try_new_with_symbolic(symbolic.clone(), k.as_ref(), Side::Lower)
-                    .map_err(|e| fail(&e))?,
-                Mat::zeros(n, 1),
-            )),
-            Precision::F32 => {
-                let sym = k.symbolic().to_owned().map_err(|e| fail(&e))?;
-                let values: Vec<f32> = k.val().iter().map(|v| *v as f32).collect();
-                let k32 = SparseColMat::new(sym, values);
-                match Llt::try_new_with_symbolic(symbolic.clone(), k32.as_ref(), Side::Lower) {
-                    Ok(f) => Ok(Self::F32(f, Mat::zeros(n, 1))),
-                    // Too ill-conditioned for single precision: this factor in f64.
-                    Err(_) => Self::factorize(symbolic, k, Precision::F64),
-                }
-            }
-        }
-    }
-
-    /// z = M⁻¹ r.
-    fn solve(&mut self, r: &[f64], z: &mut [f64]) {
-        match self {
-            Self::F64(f, mat) => {
-                for (i, v) in r.iter().enumerate() {
-                    mat[(i, 0)] = *v;
-                }
-                f.solve_in_place(mat.as_mut());
-                for (i, v) in z.iter_mut().enumerate() {
-                    *v = mat[(i, 0)];
-                }
-            }
-            Self::F32(f, mat) => {
-                for (i, v) in r.iter().enumerate() {
-                    mat[(i, 0)] = *v as f32;
-                }
-                f.solve_in_place(mat.as_mut());
-                for (i, v) in z.iter_mut().enumerate() {
-                    *v = f64::from(mat[(i, 0)]);
-                }
-            }
-        }
-    }
+/// Fill-reducing ordering of the preconditioner's symbolic analysis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Ordering {
+    /// The smaller factor of `NestedDissection` and `Amd` (both symbolic analyses are done;
+    /// measured: nested dissection 12 % smaller on the EN 14651 beam, AMD 19 % smaller on the
+    /// cross-code TPB).
+    Auto,
+    /// Nested dissection by recursive coordinate bisection of the nodes
+    /// (`ldpmf_assembly::system::ordering`).
+    NestedDissection,
+    /// Approximate minimum degree (faer's default).
+    Amd,
 }
 
 /// The matrix of the corrections (module doc).
@@ -254,6 +214,8 @@ impl Default for QuasiStaticOptions {
             bridge_viscosity: 1.0,
             bridge_max_steps: 200,
             average_reference: 1.0,
+            ordering: Ordering::Auto,
+            fiber_tangent: true,
             preconditioner_precision: Precision::F32,
         }
     }
@@ -454,6 +416,8 @@ pub struct SolverStats {
     pub cg_iterations: usize,
     /// Numeric Cholesky factorizations (the first included).
     pub factorizations: usize,
+    /// Entries of the preconditioner's Cholesky factor L (its size; the ordering's measure).
+    pub factor_entries: usize,
     /// Time in residual sweeps.
     pub residual_s: f64,
     /// Time in CG (products and preconditioner solves).
@@ -514,7 +478,6 @@ impl StepRecord {
 pub struct QuasiStaticSolver {
     options: QuasiStaticOptions,
     pattern: StiffnessPattern,
-    symbolic: SymbolicLlt<usize>,
     factor: Preconditioner,
     op: StiffnessOperator,
     /// Iteration moduli (trial secant, floored).
@@ -596,12 +559,9 @@ impl QuasiStaticSolver {
         let elastic = sys.model.elastic_facet_moduli();
         let moduli = vec![elastic; sys.model.n_facets()];
         let k = pattern.assemble(sys, &moduli)?;
-        let symbolic = SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| {
-            QuasiStaticError::Factorization {
-                detail: format!("{e:?}"),
-            }
-        })?;
-        let factor = Preconditioner::factorize(&symbolic, &k, options.preconditioner_precision)?;
+        let factor =
+            Preconditioner::new(sys, &k, options.ordering, options.preconditioner_precision)?;
+        let factor_entries = factor.factor_entries();
         let stiffness_diagonal = pattern.diagonal(&k);
         let (c_q, c_lambda) = sys.gauge_in_unknowns(options.control_gauge);
         let lay = *sys.layout();
@@ -625,6 +585,7 @@ impl QuasiStaticSolver {
             .collect();
         let stats = SolverStats {
             factorizations: 1,
+            factor_entries,
             factor_s: t0.elapsed().as_secs_f64(),
             ..Default::default()
         };
@@ -632,7 +593,6 @@ impl QuasiStaticSolver {
         Ok(Self {
             options,
             pattern,
-            symbolic,
             factor,
             op: StiffnessOperator::new(sys),
             tangents: vec![
@@ -731,8 +691,7 @@ impl QuasiStaticSolver {
         let shift = self.bridging.then_some(self.shift.as_slice());
         let k = self.pattern.assemble_shifted(sys, &self.moduli, shift)?;
         self.stats.assembly_s += t0.elapsed().as_secs_f64();
-        self.factor =
-            Preconditioner::factorize(&self.symbolic, &k, self.options.preconditioner_precision)?;
+        self.factor.factorize(&k)?;
         self.stats.factorizations += 1;
         self.stats.factor_s += t0.elapsed().as_secs_f64();
         Ok(())
@@ -956,7 +915,7 @@ impl QuasiStaticSolver {
     fn linearize(&mut self, sys: &StructuralSystem) {
         self.update_moduli(sys);
         if self.options.linearization == Linearization::Tangent {
-            trial_tangents_into(&sys.model, &mut self.tangents);
+            trial_tangents_into(&sys.model, self.options.fiber_tangent, &mut self.tangents);
             if self.softening_secant {
                 // Stagnation fallback: softening facets (a negative diagonal tangent) take
                 // their secant moduli, i.e. the stiffness of unloading to the origin, which

@@ -372,10 +372,27 @@ pub struct Outputs {
     /// Crossings opening less than this do not belong to the crack (mm).
     #[serde(default = "default_min_opening")]
     pub crack_min_opening_mm: f64,
-    /// FPZ selection thresholds; `None`: the paper's (power >= 0.001 J/s, combined stress >=
-    /// 0.2 MPa, tension only; `postprocess::fpz::FpzThresholds::default`).
+    /// FPZ selection thresholds. `None` (default): the paper's combined stress >= 0.2 MPa and
+    /// tension only, and a power threshold of [`Outputs::fpz_power_fraction_of_peak`] times
+    /// the largest facet power at the step of the peak load of the same run (the paper's
+    /// 0.001 J/s "equals to 1.24 % of the maximum" of its plain beam, §5; an absolute power
+    /// depends on the loading rate, which the paper does not give, so 0.001 J/s at the EN 14651
+    /// rate selects no facet). `Some`: these thresholds as given, e.g.
+    /// `(min_power_j_per_s: 0.001, min_combined_stress_mpa: 0.2, tension_only: true)`.
     #[serde(default)]
     pub fpz_thresholds: Option<FpzThresholds>,
+    /// Fraction of the largest facet power at the peak-load step that a facet must dissipate
+    /// to be in the FPZ when `fpz_thresholds` is `None` (default 0.0124, paper §5).
+    #[serde(default = "default_fpz_power_fraction")]
+    pub fpz_power_fraction_of_peak: f64,
+}
+
+/// The paper's FPZ power threshold as a fraction of the largest facet power at the peak
+/// (Jin et al. 2016, §5: 0.001 J/s "equals to 1.24 % of the maximum").
+pub const FPZ_POWER_FRACTION_OF_PEAK: f64 = 0.0124;
+
+fn default_fpz_power_fraction() -> f64 {
+    FPZ_POWER_FRACTION_OF_PEAK
 }
 
 fn default_min_opening() -> f64 {
@@ -391,6 +408,7 @@ impl Default for Outputs {
             crack_half_width_mm: None,
             crack_min_opening_mm: default_min_opening(),
             fpz_thresholds: None,
+            fpz_power_fraction_of_peak: FPZ_POWER_FRACTION_OF_PEAK,
         }
     }
 }
@@ -668,6 +686,14 @@ impl Scenario {
                 "outputs.crack_min_opening_mm",
                 m.to_string(),
                 "give an opening >= 0 mm (default 0.01)".into(),
+            ));
+        }
+        let f = self.outputs.fpz_power_fraction_of_peak;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(field(
+                "outputs.fpz_power_fraction_of_peak",
+                f.to_string(),
+                "give a fraction in (0, 1] (default 0.0124, the paper's 1.24 %)".into(),
             ));
         }
         Ok(())

@@ -242,3 +242,59 @@ fn quasi_static_small_beam_softening_tail_to_cmod_0_4() {
     }
     assert!(stats.worst_accepted_residual <= 5e-2);
 }
+
+/// A fiber-reinforced tiny beam (`quasi_static_test_beam_sf.ron`: 1 % short steel fibers)
+/// through its peak to CMOD 0.2 mm, where the fibers carry the load: Newton with the fibers'
+/// part of the facet tangent (`ldpmf_assembly::system::tangent`, "Fibers"; before it the run
+/// stalled at CMOD 0.035 mm, docs/performance.md) reaches the target with every step converged,
+/// fibers active across the crack, and the energy balance within 1 %.
+#[test]
+fn quasi_static_small_fiber_beam_to_cmod_0_2_with_the_fiber_tangent() {
+    use ldpmf_driver::commands::run::{RunSettings, run_scenario_file};
+    let out = std::env::temp_dir().join(format!("ldpmf-qs-fiber-{}", std::process::id()));
+    let settings = RunSettings {
+        seed: None,
+        out_dir: out.clone(),
+        threads: Some(2),
+        progress: false,
+        target_mm: None,
+    };
+    let t0 = std::time::Instant::now();
+    let r = run_scenario_file(
+        &root().join("data/scenarios/quasi_static_test_beam_sf.ron"),
+        &settings,
+    )
+    .unwrap();
+    eprintln!(
+        "fiber beam: {:?}; {:.1} s",
+        r.stats,
+        t0.elapsed().as_secs_f64()
+    );
+    assert!(r.solver_error.is_none(), "{:?}", r.solver_error);
+    let cmod = r.curve.values("cmod_mm").unwrap();
+    let load = r.curve.values("load_n").unwrap();
+    assert!((cmod.last().unwrap() - 0.2).abs() < 1e-9);
+    // The beam cracked: its secant stiffness P/CMOD fell below a third of the first step's.
+    let secant = |k: usize| load[k] / cmod[k];
+    assert!(
+        secant(load.len() - 1) < secant(0) / 3.0,
+        "secant {} vs initial {}",
+        secant(load.len() - 1),
+        secant(0)
+    );
+    // Energy balance W = E + D with the fibers' work on the facet jumps (module doc of
+    // `ldpmf_assembly::model::fibers`, "Energies"; 2.2 % off with the former slip-work
+    // bookkeeping, 0.07 % now).
+    for e in r.curve.values("balance_error_percent").unwrap() {
+        assert!(e.abs() < 1.0, "energy balance {e} %");
+    }
+    let tolerance = QuasiStaticOptions::default().tolerance;
+    assert_eq!(r.stats.relaxed_steps, 0, "every step converged");
+    assert!(r.stats.worst_accepted_residual <= tolerance);
+    let bands = r.fiber_bands.as_ref().unwrap();
+    assert!(
+        bands.active_bottom_plus_middle() > 0,
+        "fibers bridge the crack: {bands:?}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -99,6 +99,12 @@ fn run_bad_negative_fpz_output() {
     has(&e, &["outputs.fpz_at_mm", "-1", "> 0"]);
 }
 
+#[test]
+fn run_bad_fpz_power_fraction_above_one() {
+    let e = error_of("scenario_run_fpz_power_fraction.ron");
+    has(&e, &["outputs.fpz_power_fraction_of_peak", "1.5", "(0, 1]"]);
+}
+
 /// Existing scenario files (without the run fields, and with them) still read.
 #[test]
 fn run_scenarios_in_data_read_and_validate() {

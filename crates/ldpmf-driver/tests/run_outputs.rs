@@ -89,6 +89,22 @@ fn run_tiny_beam_writes_every_file_en14651_consistent_same_bits_1_2_threads() {
     let r = &reports[0];
     assert!(!out.join("fibers_bands.csv").exists(), "plain beam");
     assert_eq!(r.fpz.len(), 2, "FPZ at 0.05 and 0.1 mm");
+    // Default FPZ power threshold: 1.24 % of the largest facet power at the peak-load step
+    // (scenario `Outputs::fpz_power_fraction_of_peak`): the zone is not empty, and the note
+    // says which threshold was used.
+    for row in &r.fpz {
+        assert!(
+            row.summary.whole.facet_count > 0,
+            "FPZ at {} mm selects facets: {:?}",
+            row.at_mm,
+            row.summary
+        );
+    }
+    assert!(
+        r.notes.iter().any(|n| n.contains("FPZ power threshold")),
+        "{:?}",
+        r.notes
+    );
 
     // The run reached the target.
     let h = History::read_csv(&out.join("curve.csv")).unwrap();

@@ -28,6 +28,16 @@
 //! ε_N ~ 1e-16 does not show a "crack" of ℓ ε_N ~ 1e-15 mm to its fibers. Otherwise w is
 //! passed unchanged.
 //!
+//! *Activation window.* The paper's rule (formulation.md §4.4 "Activation": P_f = 0 for
+//! ε_N < 0) switches a loaded fiber off at once when its facet closes, also while the facet
+//! still opens in shear: a jump of the facet traction (hundreds of N on one facet) that a
+//! static solver cannot equilibrate (observed: Newton cycling between the two sides of
+//! ε_N = 0 on a sheared facet, docs/design/quasi-static.md). The force the facet receives is
+//! therefore χ(ε_N) P_f n'_f with the smooth step χ = 3t² − 2t³, t = clamp(ε_N / ε_a, 0, 1)
+//! over the window ε_a = σ_t / E0 (the matrix's cracking strain, [`activation`]): χ = 1 on
+//! every facet opened past its cracking strain, the paper's rule for ε_N <= 0, continuous and
+//! C¹ in between. The crossing's history follows the law unscaled.
+//!
 //! The facet's loads on its two nodes are then computed from the total traction
 //! t = σ_matrix + (Σ_c P_f n'_f) / A (formulation.md §4.4 last item,
 //! [`ldpmf_constitutive::bridging::facet_traction`]) with the same [`nodal_loads`] as the
@@ -52,19 +62,19 @@
 //! material of every fiber (e.g. a hybrid steel + polymer mix).
 //!
 //! # Energies (per crossing, N mm)
-//! From the crossing state and its slips (the identities tested in the constitutive crate:
-//! fiber work = Σ_sides dissipated + stored energy):
-//!
-//! * stored (elastic) energy: Σ_sides P v / 2 on the side's secant
+//! * work W: the work of the transmitted force χ P_f n'_f on the facet's displacement jump
+//!   ℓ ε, accumulated at every commit by the trapezoidal rule (`step_work`). The jump, not the
+//!   crack opening w: the fiber traction is applied to the facet's nodes, so it also works on
+//!   the matrix's elastic part ℓ E⁻¹ σ of the jump (the parallel coupling of §4.4);
+//! * stored (elastic) energy E: χ Σ_sides P v / 2 on the side's secant
 //!   ([`SideLaw::stored_energy`]) for an intact crossing, 0 for a broken or pulled-out one;
-//! * dissipated energy: Σ_sides [`SideLaw::dissipated_energy`] (envelope work to v_max minus
-//!   the secant's stored energy) for an intact crossing; for a ruptured or pulled-out crossing
-//!   the whole envelope work of both sides (the stored energy is lost with the fiber).
+//! * dissipated energy D = W − E: the slip work of both sides plus everything the slip work
+//!   does not see — snubbing, spalling, the snap at full debonding, the work on the matrix's
+//!   elastic jump — so that the model's energy balance closes.
 //!
-//! Not in these numbers (the crossing state does not carry them): the energy released by the
-//! snap at full debonding of one side under opening control (bounded by
-//! v_d P_c² / (2 (P_0 + P_c)), about 0.2 N mm for SF, docs/design/fiber-law.md "Energy"),
-//! and the work of snubbing in non-retraced 3-D opening loops.
+//! Measured on the 1 % fiber test beam (`data/scenarios/quasi_static_test_beam_sf.ron`,
+//! CMOD 0.2 mm): the balance error of the run is within 0.08 %; with D the sides' slip work
+//! alone (the former bookkeeping) it was 2.2 %.
 
 use std::ops::Range;
 
@@ -75,7 +85,7 @@ use ldpmf_constitutive::fiber::{
 use ldpmf_constitutive::frame::FacetVector;
 use ldpmf_constitutive::matrix::{EPS_N_ZERO, FacetState, FacetStress, MatrixParams};
 use ldpmf_geometry::crossing::FiberCrossing;
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::kinematics::{FacetFrame, FacetNodalLoads, nodal_loads};
@@ -184,6 +194,11 @@ pub struct CrossingResponse {
     pub bridging_force_n: f64,
     /// Branch of the crossing law.
     pub regime: CrossingRegime,
+    /// Activation factor χ(ε_N) the force was scaled by (module doc, "Activation window").
+    pub activation: f64,
+    /// Displacement jump ℓ ε of the facet, facet frame (mm): what the transmitted force works
+    /// on (module doc, "Energies").
+    pub jump_mm: FacetVector,
 }
 
 impl CrossingResponse {
@@ -196,6 +211,8 @@ impl CrossingResponse {
         slip_long_mm: 0.0,
         bridging_force_n: 0.0,
         regime: CrossingRegime::Inactive,
+        activation: 0.0,
+        jump_mm: FacetVector::ZERO,
     };
 
     /// True when the fiber bridges the crack: intact, ε_N >= 0 and w ≠ 0 (regime neither
@@ -239,6 +256,9 @@ pub struct FiberBridging {
     committed_response: Vec<CrossingResponse>,
     /// Response of the last trial sweep.
     trial_response: Vec<CrossingResponse>,
+    /// Work of the transmitted force on the opening up to the committed step, N mm
+    /// (module doc, "Energies").
+    work_nmm: Vec<f64>,
     /// Work buffer: loads of every facet with crossings (matrix + fibers), one per
     /// `fiber_facets` entry.
     loads: Vec<FacetNodalLoads>,
@@ -367,6 +387,7 @@ impl FiberBridging {
             trial: vec![CrossingState::default(); n],
             committed_response: vec![CrossingResponse::VIRGIN; n],
             trial_response: vec![CrossingResponse::VIRGIN; n],
+            work_nmm: vec![0.0; n],
             skipped_zero_embedment: skipped,
         })
     }
@@ -487,30 +508,50 @@ impl FiberBridging {
 
     /// Stored and dissipated energy of crossing `c` (N mm) for a state and response (module
     /// doc, "Energies").
-    fn energies(&self, c: usize, state: &CrossingState, resp: &CrossingResponse) -> (f64, f64) {
-        let law = &self.laws[usize::from(self.material[c])];
-        let g = &self.geometry[c];
-        let s = SideLaw::new(law, g.l_short_mm());
-        let l = SideLaw::new(law, g.l_long_mm());
-        match state.status {
-            CrossingStatus::Intact => (
-                s.stored_energy(&state.short, resp.slip_short_mm)
-                    + l.stored_energy(&state.long, resp.slip_long_mm),
-                s.dissipated_energy(&state.short) + l.dissipated_energy(&state.long),
-            ),
-            CrossingStatus::Ruptured | CrossingStatus::PulledOut => (
-                0.0,
-                s.envelope_work(state.short.max_slip_mm) + l.envelope_work(state.long.max_slip_mm),
-            ),
-        }
+    /// Work of the transmitted force on the facet's displacement jump from the committed to
+    /// the trial response of crossing `c` (trapezoidal rule, N mm).
+    fn step_work(&self, c: usize) -> f64 {
+        let (a, b) = (&self.committed_response[c], &self.trial_response[c]);
+        let f = (a.force_n + b.force_n) * 0.5;
+        let dw = b.jump_mm - a.jump_mm;
+        f.n * dw.n + f.m * dw.m + f.l * dw.l
+    }
+
+    /// (stored, dissipated) energy of crossing `c` in `state` with response `resp` after the
+    /// work `work` (module doc, "Energies"), N mm.
+    fn energies(
+        &self,
+        c: usize,
+        state: &CrossingState,
+        resp: &CrossingResponse,
+        work: f64,
+    ) -> (f64, f64) {
+        let stored = match state.status {
+            CrossingStatus::Intact => {
+                let law = &self.laws[usize::from(self.material[c])];
+                let g = &self.geometry[c];
+                let s = SideLaw::new(law, g.l_short_mm());
+                let l = SideLaw::new(law, g.l_long_mm());
+                resp.activation
+                    * (s.stored_energy(&state.short, resp.slip_short_mm)
+                        + l.stored_energy(&state.long, resp.slip_long_mm))
+            }
+            CrossingStatus::Ruptured | CrossingStatus::PulledOut => 0.0,
+        };
+        (stored, work - stored)
     }
 
     /// Stored (elastic) energy of the committed crossings, N mm (sequential sum).
     pub fn elastic_energy(&self) -> f64 {
         (0..self.len())
             .map(|c| {
-                self.energies(c, &self.committed[c], &self.committed_response[c])
-                    .0
+                self.energies(
+                    c,
+                    &self.committed[c],
+                    &self.committed_response[c],
+                    self.work_nmm[c],
+                )
+                .0
             })
             .sum()
     }
@@ -519,21 +560,32 @@ impl FiberBridging {
     pub fn dissipated_energy(&self) -> f64 {
         (0..self.len())
             .map(|c| {
-                self.energies(c, &self.committed[c], &self.committed_response[c])
-                    .1
+                self.energies(
+                    c,
+                    &self.committed[c],
+                    &self.committed_response[c],
+                    self.work_nmm[c],
+                )
+                .1
             })
             .sum()
     }
 
     /// Energy dissipated by the fibers from the committed to the trial states, N mm
-    /// (sequential sum; >= 0 because the dissipated energy of a side grows with v_max).
+    /// (sequential sum): the step's work minus the change of the stored energy.
     pub fn trial_dissipation(&self) -> f64 {
         (0..self.len())
             .map(|c| {
-                self.energies(c, &self.trial[c], &self.trial_response[c]).1
-                    - self
-                        .energies(c, &self.committed[c], &self.committed_response[c])
-                        .1
+                let w = self.work_nmm[c];
+                self.energies(
+                    c,
+                    &self.trial[c],
+                    &self.trial_response[c],
+                    w + self.step_work(c),
+                )
+                .1 - self
+                    .energies(c, &self.committed[c], &self.committed_response[c], w)
+                    .1
             })
             .sum()
     }
@@ -541,6 +593,9 @@ impl FiberBridging {
     /// Committed ← trial (states and responses), and trial ← committed again so that a
     /// commit without a new trial is harmless.
     pub(crate) fn commit(&mut self) {
+        for c in 0..self.len() {
+            self.work_nmm[c] += self.step_work(c);
+        }
         std::mem::swap(&mut self.committed, &mut self.trial);
         std::mem::swap(&mut self.committed_response, &mut self.trial_response);
         self.trial.copy_from_slice(&self.committed);
@@ -554,6 +609,64 @@ impl FiberBridging {
         self.trial.fill(CrossingState::default());
         self.committed_response.fill(CrossingResponse::VIRGIN);
         self.trial_response.fill(CrossingResponse::VIRGIN);
+        self.work_nmm.fill(0.0);
+    }
+
+    /// The stiffness of the bridging force of facet `f` at the last trial sweep, facet frame:
+    /// (G, a) with G = Σ_c ∂(χ P_f n'_f)/∂w (N/mm; rows F_N, F_M, F_L, columns w_N, w_M, w_L) and
+    /// a = Σ_c ∂(χ P_f n'_f)/∂ε_N = χ'(ε_N) Σ_c P_f n'_f (N), χ the activation factor (module
+    /// doc, "Activation window"). ∂P_f n'_f/∂w by one-sided finite differences of the crossing
+    /// law (formulation.md §4.4) from each crossing's committed state, the normal strain at its
+    /// trial value; step 1e-7 (|w| + 1e-3 mm), far above the law's solve tolerance (1e-15 of the
+    /// length scale). Inactive crossings (w = 0 or ε_N <= 0) contribute nothing, nor does a
+    /// crossing whose perturbed update fails. Zero for a facet without crossings.
+    pub fn trial_stiffness(&self, params: &MatrixParams, f: usize) -> (Matrix3<f64>, FacetVector) {
+        let mut g = Matrix3::zeros();
+        let mut a = FacetVector::ZERO;
+        if f + 1 >= self.facet_offsets.len() {
+            return (g, a);
+        }
+        for c in self.facet_offsets[f]..self.facet_offsets[f + 1] {
+            let r = &self.trial_response[c];
+            let w = r.opening_mm;
+            let (chi, dchi) = activation(params, r.normal_strain);
+            if w == FacetVector::ZERO || chi == 0.0 {
+                continue;
+            }
+            let raw = r.force_n * (1.0 / chi);
+            let law = &self.laws[usize::from(self.material[c])];
+            let h = 1e-7 * (w.norm() + 1e-3);
+            let mut col = Matrix3::zeros();
+            let mut ok = true;
+            for k in 0..3 {
+                let mut wk = w;
+                match k {
+                    0 => wk.n += h,
+                    1 => wk.m += h,
+                    _ => wk.l += h,
+                }
+                match update_crossing(
+                    law,
+                    &self.geometry[c],
+                    wk,
+                    r.normal_strain,
+                    &self.committed[c],
+                ) {
+                    Ok(u) => {
+                        let d = (u.force - raw) * (chi / h);
+                        col[(0, k)] = d.n;
+                        col[(1, k)] = d.m;
+                        col[(2, k)] = d.l;
+                    }
+                    Err(_) => ok = false,
+                }
+            }
+            if ok && col.iter().all(|v| v.is_finite()) {
+                g += col;
+                a += raw * dchi;
+            }
+        }
+        (g, a)
     }
 
     /// The fiber part of a trial sweep (module doc): crossings from committed into trial
@@ -599,15 +712,19 @@ impl FiberBridging {
                 }
                 match update_crossing(law, &geometry[c], w, eps_n, &committed[c]) {
                     Ok(u) => {
+                        let (chi, _) = activation(params, eps_n);
                         *state = u.state;
                         *resp = CrossingResponse {
-                            force_n: u.force,
+                            force_n: u.force * chi,
                             opening_mm: w,
                             normal_strain: eps_n,
                             slip_short_mm: u.slip_short_mm,
                             slip_long_mm: u.slip_long_mm,
-                            bridging_force_n: u.bridging_force_n,
+                            bridging_force_n: u.bridging_force_n * chi,
                             regime: u.regime,
+                            activation: chi,
+                            jump_mm: FacetVector::new(ms.strain.n, ms.strain.m, ms.strain.l)
+                                * facets.constants[f].length(),
                         };
                         None
                     }
@@ -650,6 +767,22 @@ impl FiberBridging {
         }
         Ok(())
     }
+}
+
+/// The activation factor χ(ε_N) and its derivative dχ/dε_N (module doc, "Activation
+/// window") for the matrix parameters `params`: 0 for ε_N <= 0, 1 for ε_N >= σ_t/E0, the smooth
+/// step between. In elastic mode (σ_t = ∞) the paper's step: χ = 1 for ε_N > 0.
+#[inline]
+pub fn activation(params: &MatrixParams, normal_strain: f64) -> (f64, f64) {
+    let window = params.sigma_t / params.e0;
+    if normal_strain <= 0.0 {
+        return (0.0, 0.0);
+    }
+    if !window.is_finite() || normal_strain >= window {
+        return (1.0, 0.0);
+    }
+    let t = normal_strain / window;
+    (t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t) / window)
 }
 
 /// The crack opening of facet `f` the fibers see (mm, facet frame): formulation.md §3 item 4

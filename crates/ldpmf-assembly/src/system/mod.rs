@@ -30,6 +30,7 @@
 pub mod fixtures;
 pub mod map;
 pub mod operator;
+pub mod ordering;
 pub mod tangent;
 
 use nalgebra::{Point3, Vector3};

@@ -6,7 +6,14 @@
 //! give it to O(h) with h = 1e-6 σ_t/E0 (about 4e-11 for the paper's mix: a stress
 //! perturbation of ~1e-6 MPa, far above round-off). Facets whose trial is elastic (no growth
 //! of the history variables) take the elastic D directly.
+//!
+//! **Fibers.** A facet crossed by fibers carries the traction t = σ(ε) + F(w)/A with the crack
+//! opening w = ℓ (ε − E⁻¹ σ) (formulation.md §3 item 4, §4.4; E = diag(E0, αE0, αE0)), so its
+//! tangent is ∂t/∂ε = D + (ℓ/A) G (I − E⁻¹ D) with G = ∂F/∂w of its crossings (chain rule; the
+//! activation factor χ(ε_N) adds its slope, `model::fibers` "Activation window"). Without this term Newton does not see the
+//! fibers that carry the post-peak load of a fiber-reinforced beam.
 
+use ldpmf_constitutive::frame::FacetVector;
 use ldpmf_constitutive::matrix::{FacetStrain, update};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -15,6 +22,8 @@ use crate::model::Model;
 
 /// Facets per rayon task.
 const FACET_CHUNK: usize = 2048;
+/// Facets with crossings per rayon task.
+const FIBER_FACET_CHUNK: usize = 256;
 
 /// The tangent of one facet: rows σ_N, σ_M, σ_L; columns ε_N, ε_M, ε_L (MPa).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,8 +43,9 @@ impl FacetTangent {
     }
 }
 
-/// Writes the tangent of every facet at the last trial of `model` into `out`.
-pub fn trial_tangents_into(model: &Model, out: &mut [FacetTangent]) {
+/// Writes the tangent of every facet at the last trial of `model` into `out`, with the
+/// fibers' part (module doc, "Fibers") when `with_fibers`.
+pub fn trial_tangents_into(model: &Model, with_fibers: bool, out: &mut [FacetTangent]) {
     let p = &model.params;
     let elastic = FacetTangent::diagonal(p.e0, p.e_t());
     let h = 1e-6 * p.sigma_t / p.e0;
@@ -85,4 +95,47 @@ pub fn trial_tangents_into(model: &Model, out: &mut [FacetTangent]) {
                 stress_per_strain: m,
             };
         });
+    if with_fibers {
+        add_fiber_tangents(model, out);
+    }
+}
+
+/// Adds the fibers to the tangents of the facets they cross (module doc, "Fibers"):
+/// D_total = D + (ℓ/A) G (I − E⁻¹ D), G the crossings' opening stiffness
+/// ([`crate::model::fibers::FiberBridging::trial_stiffness`]), plus the activation factor's
+/// slope a (N per unit ε_N) in the ε_N column: + a eₙᵀ / A.
+fn add_fiber_tangents(model: &Model, out: &mut [FacetTangent]) {
+    let Some(fb) = model.fibers() else {
+        return;
+    };
+    let p = &model.params;
+    let compliance = Matrix3::from_diagonal(&nalgebra::Vector3::new(
+        1.0 / p.e0,
+        1.0 / p.e_t(),
+        1.0 / p.e_t(),
+    ));
+    let fa = &model.facets;
+    let added: Vec<(usize, Matrix3<f64>)> = fb
+        .facets_with_crossings()
+        .par_iter()
+        .with_min_len(FIBER_FACET_CHUNK)
+        .filter_map(|&f| {
+            let (g, a) = fb.trial_stiffness(p, f);
+            if g == Matrix3::zeros() && a == FacetVector::ZERO {
+                return None;
+            }
+            let d = out[f].stress_per_strain;
+            let area = fa.geometry[f].area;
+            let scale = fa.constants[f].length() / area;
+            let mut t = g * (Matrix3::identity() - compliance * d) * scale;
+            // The activation factor's slope: the traction's change with ε_N at a fixed opening.
+            t[(0, 0)] += a.n / area;
+            t[(1, 0)] += a.m / area;
+            t[(2, 0)] += a.l / area;
+            Some((f, t))
+        })
+        .collect();
+    for (f, t) in added {
+        out[f].stress_per_strain += t;
+    }
 }

@@ -543,6 +543,14 @@ struct StepOutputs<'a> {
     prev_dissipated: Vec<f64>,
     cur_dissipated: Vec<f64>,
     prev_control: f64,
+    /// The FPZ power threshold relative to the peak (`Outputs::fpz_power_fraction_of_peak`),
+    /// when the scenario gives no absolute thresholds.
+    fpz_relative: Option<f64>,
+    /// Largest load so far (N), the largest facet power of that step (J/s) and its control
+    /// value (mm).
+    peak_load_n: f64,
+    peak_max_power_j_per_s: f64,
+    peak_control_mm: f64,
     error: Option<RunError>,
     notes: Vec<String>,
     progress: ProgressBar,
@@ -621,11 +629,30 @@ impl StepOutputs<'_> {
         {
             *d = s.dissipated * v;
         }
+        if self.kind == TestKind::Beam
+            && self.fpz_relative.is_some()
+            && rec.reaction_n.abs() > self.peak_load_n
+        {
+            // A new peak: the largest facet power of this step (the FPZ power reference).
+            self.peak_load_n = rec.reaction_n.abs();
+            self.peak_control_mm = control;
+            let dt = LoadingRate::En14651Cmod.time_increment_s(self.prev_control, control);
+            let de = self
+                .cur_dissipated
+                .iter()
+                .zip(&self.prev_dissipated)
+                .map(|(c, p)| c - p)
+                .fold(0.0, f64::max);
+            self.peak_max_power_j_per_s = de * 1e-3 / dt;
+        }
         while self.fpz_next < self.fpz_at.len() && reached(control, self.fpz_at[self.fpz_next]) {
             let at = self.fpz_at[self.fpz_next];
             self.fpz_next += 1;
             if self.kind == TestKind::Beam {
                 let dt = LoadingRate::En14651Cmod.time_increment_s(self.prev_control, control);
+                if let Some(f) = self.fpz_relative {
+                    self.fpz_options.thresholds.min_power_j_per_s = f * self.peak_max_power_j_per_s;
+                }
                 match fpz_of(
                     sys,
                     &self.cur_dissipated,
@@ -1033,6 +1060,14 @@ fn run_in_pool(
         prev_dissipated: vec![0.0; n_facets],
         cur_dissipated: vec![0.0; n_facets],
         prev_control: 0.0,
+        fpz_relative: scenario
+            .outputs
+            .fpz_thresholds
+            .is_none()
+            .then_some(scenario.outputs.fpz_power_fraction_of_peak),
+        peak_load_n: 0.0,
+        peak_max_power_j_per_s: 0.0,
+        peak_control_mm: 0.0,
         error: None,
         notes: Vec::new(),
         progress,
@@ -1045,6 +1080,18 @@ fn run_in_pool(
         SolverSpec::Explicit(e) => run_explicit(built.system(), e, control_gauge, &mut outs, path)?,
     };
     outs.progress.finish_and_clear();
+    if let (Some(f), false) = (outs.fpz_relative, outs.fpz.is_empty()) {
+        let note = format!(
+            "FPZ power threshold {:.3e} J/s = {:.2} % of the largest facet power ({:.3e} J/s, \
+             EN 14651 loading rate) at the peak-load step (control {:.4} mm; paper §5: 0.001 J/s \
+             is 1.24 % of its maximum)",
+            f * outs.peak_max_power_j_per_s,
+            100.0 * f,
+            outs.peak_max_power_j_per_s,
+            outs.peak_control_mm
+        );
+        outs.notes.push(note);
+    }
     let SolverOutcome {
         stats,
         explicit,
@@ -1585,8 +1632,9 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
             let _ = writeln!(
                 s,
                 "## Solver (quasi-static, control {})\n\n| steps | cuts | corrections | residuals | \
-                 Krylov iterations | factorizations | residual s | Krylov s | factor s |\n\
-                 |---|---|---|---|---|---|---|---|---|\n| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
+                 Krylov iterations | factorizations | factor entries | residual s | Krylov s | \
+                 factor s |\n|---|---|---|---|---|---|---|---|---|---|\n\
+                 | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
                 control.name(),
                 st.steps,
                 st.cuts,
@@ -1594,6 +1642,7 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 st.residuals,
                 st.cg_iterations,
                 st.factorizations,
+                st.factor_entries,
                 st.residual_s,
                 st.cg_s,
                 st.factor_s

@@ -1,0 +1,206 @@
+//! The Cholesky factor M = L Lᵀ that preconditions the corrections (module doc of
+//! [`super`]): one symbolic analysis with a fill-reducing ordering
+//! ([`super::QuasiStaticOptions::ordering`]), numeric factors in f64 or f32
+//! ([`super::QuasiStaticOptions::preconditioner_precision`]) on reused buffers, and the
+//! triangular solves without allocation.
+
+use ldpmf_assembly::faer::dyn_stack::{MemBuffer, MemStack};
+use ldpmf_assembly::faer::perm::Perm;
+use ldpmf_assembly::faer::sparse::SparseColMat;
+use ldpmf_assembly::faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use ldpmf_assembly::faer::{Conj, Mat, Par, Side};
+use ldpmf_assembly::system::StructuralSystem;
+use ldpmf_assembly::system::ordering::NestedDissection;
+
+use super::{Ordering, Precision, QuasiStaticError};
+
+/// Numeric values of the factor in the precision that factorized.
+enum Values {
+    F64(Vec<f64>),
+    F32(Vec<f32>),
+}
+
+/// Symbolic analysis, numeric factor and solve buffers.
+pub(super) struct Preconditioner {
+    symbolic: SymbolicCholesky<usize>,
+    precision: Precision,
+    values: Values,
+    /// The lower triangle's values in f32 (the f32 factorization's input).
+    k32: Vec<f32>,
+    rhs64: Mat<f64>,
+    rhs32: Mat<f32>,
+    scratch: MemBuffer,
+}
+
+fn fail(e: &dyn std::fmt::Debug) -> QuasiStaticError {
+    QuasiStaticError::Factorization {
+        detail: format!("{e:?}"),
+    }
+}
+
+impl Preconditioner {
+    /// Symbolic analysis of the lower triangle `k` of the stiffness of `sys` with `ordering`,
+    /// then its numeric factor in `precision`.
+    pub(super) fn new(
+        sys: &StructuralSystem,
+        k: &SparseColMat<usize, f64>,
+        ordering: Ordering,
+        precision: Precision,
+    ) -> Result<Self, QuasiStaticError> {
+        let n = k.nrows();
+        let pattern = k.symbolic();
+        let params = CholeskySymbolicParams::default();
+        let analyse = |ordering: Ordering| -> Result<SymbolicCholesky<usize>, QuasiStaticError> {
+            match ordering {
+                Ordering::Amd | Ordering::Auto => factorize_symbolic_cholesky(
+                    pattern,
+                    Side::Lower,
+                    SymmetricOrdering::Amd,
+                    params,
+                ),
+                Ordering::NestedDissection => {
+                    let columns = (0..n).map(|j| (j, pattern.row_idx_of_col_raw(j)));
+                    let fwd = NestedDissection::default().order(sys, columns);
+                    let mut inv = vec![0usize; n];
+                    for (new, &old) in fwd.iter().enumerate() {
+                        inv[old] = new;
+                    }
+                    let perm = Perm::new_checked(fwd.into_boxed_slice(), inv.into_boxed_slice(), n);
+                    factorize_symbolic_cholesky(
+                        pattern,
+                        Side::Lower,
+                        SymmetricOrdering::Custom(perm.as_ref()),
+                        params,
+                    )
+                }
+            }
+            .map_err(|e| fail(&e))
+        };
+        let symbolic = match ordering {
+            Ordering::Auto => {
+                // Both analyses (cheap next to one numeric factorization); the smaller factor.
+                let amd = analyse(Ordering::Amd)?;
+                let nd = analyse(Ordering::NestedDissection)?;
+                if nd.len_val() < amd.len_val() {
+                    nd
+                } else {
+                    amd
+                }
+            }
+            o => analyse(o)?,
+        };
+        let scratch_req = symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
+            .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
+        let scratch = MemBuffer::try_new(scratch_req).map_err(|e| fail(&e))?;
+        let mut this = Self {
+            values: Values::F64(Vec::new()),
+            symbolic,
+            precision,
+            k32: Vec::new(),
+            rhs64: Mat::zeros(n, 1),
+            rhs32: Mat::zeros(n, 1),
+            scratch,
+        };
+        this.factorize(k)?;
+        Ok(this)
+    }
+
+    /// Entries of L (the factor's size; docs/performance.md).
+    pub(super) fn factor_entries(&self) -> usize {
+        self.symbolic.len_val()
+    }
+
+    /// Numeric factorization of the lower triangle `k` (same pattern as the analysis). In f32
+    /// a factor that fails (too ill-conditioned for single precision) is made in f64.
+    pub(super) fn factorize(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+    ) -> Result<(), QuasiStaticError> {
+        let len = self.symbolic.len_val();
+        if self.precision == Precision::F32 {
+            self.k32.clear();
+            self.k32.extend(k.val().iter().map(|v| *v as f32));
+            let k32 = ldpmf_assembly::faer::sparse::SparseColMatRef::new(k.symbolic(), &self.k32);
+            let mut values = match std::mem::replace(&mut self.values, Values::F64(Vec::new())) {
+                Values::F32(v) => v,
+                Values::F64(_) => Vec::new(),
+            };
+            values.resize(len, 0.0);
+            let ok = self
+                .symbolic
+                .factorize_numeric_llt(
+                    &mut values,
+                    k32,
+                    Side::Lower,
+                    Default::default(),
+                    Par::Seq,
+                    MemStack::new(&mut self.scratch),
+                    Default::default(),
+                )
+                .is_ok();
+            if ok {
+                self.values = Values::F32(values);
+                return Ok(());
+            }
+        }
+        let mut values = match std::mem::replace(&mut self.values, Values::F64(Vec::new())) {
+            Values::F64(v) => v,
+            Values::F32(_) => Vec::new(),
+        };
+        values.resize(len, 0.0);
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                k.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut self.scratch),
+                Default::default(),
+            )
+            .map_err(|e| fail(&e))?;
+        self.values = Values::F64(values);
+        Ok(())
+    }
+
+    /// z = M⁻¹ r.
+    pub(super) fn solve(&mut self, r: &[f64], z: &mut [f64]) {
+        let stack = MemStack::new(&mut self.scratch);
+        match &self.values {
+            Values::F64(values) => {
+                for (i, v) in r.iter().enumerate() {
+                    self.rhs64[(i, 0)] = *v;
+                }
+                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
+                    Conj::No,
+                    self.rhs64.as_mut(),
+                    Par::Seq,
+                    stack,
+                );
+                for (i, v) in z.iter_mut().enumerate() {
+                    *v = self.rhs64[(i, 0)];
+                }
+            }
+            Values::F32(values) => {
+                for (i, v) in r.iter().enumerate() {
+                    self.rhs32[(i, 0)] = *v as f32;
+                }
+                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
+                    Conj::No,
+                    self.rhs32.as_mut(),
+                    Par::Seq,
+                    stack,
+                );
+                for (i, v) in z.iter_mut().enumerate() {
+                    *v = f64::from(self.rhs32[(i, 0)]);
+                }
+            }
+        }
+    }
+}
