@@ -127,6 +127,33 @@ pub fn read_bands(path: &Path) -> Option<Bands> {
     (seen == 3).then_some(b)
 }
 
+/// Reads the rows at CMOD `at` (mm) of `fibers_bands_at.csv`
+/// (`at_mm,control_mm,step,band,crossing,active,...`): the step's CMOD and the bands.
+pub fn read_bands_at(path: &Path, at: f64) -> Option<(f64, Bands)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut b = Bands::default();
+    let mut control = None;
+    let mut seen = 0;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let asked: f64 = f.first()?.parse().ok()?;
+        if (asked - at).abs() > 1e-9 {
+            continue;
+        }
+        let k = match f.get(3).copied() {
+            Some("bottom") => 0,
+            Some("middle") => 1,
+            Some("top") => 2,
+            _ => continue,
+        };
+        control = Some(f.get(1)?.parse().ok()?);
+        b.crossing[k] = f.get(4)?.parse().ok()?;
+        b.active[k] = f.get(5)?.parse().ok()?;
+        seen += 1;
+    }
+    (seen == 3).then_some((control?, b))
+}
+
 /// One FPZ output of a run (`fpz.csv`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FpzRead {
@@ -183,6 +210,9 @@ pub struct BeamRun {
     pub en14651: Option<En14651Result>,
     /// Fibers per band at the last converged step.
     pub bands: Option<Bands>,
+    /// Fibers per band at CMOD [`RATIO_CMOD_MM`] (the paper's Fig. 6), with the step's CMOD,
+    /// if the run reached it (`fibers_bands_at.csv`).
+    pub bands_at_fig6: Option<(f64, Bands)>,
     /// FPZ outputs reached.
     pub fpz: Vec<FpzRead>,
 }
@@ -191,11 +221,13 @@ impl BeamRun {
     fn from_run(run: RunRecord) -> Self {
         let en14651 = en14651::evaluate(&run.x_mm, &run.load_n, &En14651Specimen::default()).ok();
         let bands = read_bands(&run.dir.join("fibers_bands.csv"));
+        let bands_at_fig6 = read_bands_at(&run.dir.join("fibers_bands_at.csv"), RATIO_CMOD_MM);
         let fpz = read_fpz(&run.dir.join("fpz.csv"));
         Self {
             run,
             en14651,
             bands,
+            bands_at_fig6,
             fpz,
         }
     }
@@ -731,7 +763,8 @@ fn fig6(beams: &[(Mix, Vec<BeamRun>)], dir: &Path) -> String {
     let mut s = String::from(
         "## Load increment against active fibers (paper Fig. 6)\n\n\
          Per seed of a fiber mix: ΔP = P_mix(c) − mean P_plain(c) at the CMOD c of its fiber \
-         count (its last converged step), against its active fibers (opening > 2 v_d, still \
+         count (CMOD 0.8 mm when the run reached it, `fibers_bands_at.csv`; else its last \
+         converged step), against its active fibers (opening > 2 v_d, still \
          bridging) in the bottom + middle thirds; also 100 (P_mix/P_plain − 1), the paper's \
          ordinate (at CMOD 0.8 mm in the paper). The plain mean uses the plain runs that \
          reached c.\n\n",
@@ -748,8 +781,15 @@ fn fig6(beams: &[(Mix, Vec<BeamRun>)], dir: &Path) -> String {
     for (mix, runs) in beams.iter().filter(|(m, _)| m.table.is_some()) {
         let mut pts = Vec::new();
         for r in runs {
-            let (Some(b), Some(&c), Some(&p)) = (r.bands, r.run.x_mm.last(), r.run.load_n.last())
-            else {
+            // At CMOD 0.8 mm (the paper's) when the run reached it, else at its last step.
+            let at = match r.bands_at_fig6 {
+                Some((c, b)) => r.run.load_at(c).map(|p| (b, c, p)),
+                None => match (r.bands, r.run.x_mm.last(), r.run.load_n.last()) {
+                    (Some(b), Some(&c), Some(&p)) => Some((b, c, p)),
+                    _ => None,
+                },
+            };
+            let Some((b, c, p)) = at else {
                 continue;
             };
             let (p0, n0) = mean_load_at(plain, c);
@@ -856,6 +896,21 @@ mod tests {
         assert_eq!(f[0].extent_width_mm, 70.5);
         assert_eq!(f[0].max_power_j_per_s, 4.5e-5);
         assert!(read_bands(&d.join("missing.csv")).is_none());
+        // fibers_bands_at.csv as `ldpmf run` writes it (`fiber_bands_at_csv`), two CMODs.
+        std::fs::write(
+            d.join("fibers_bands_at.csv"),
+            "at_mm,control_mm,step,band,crossing,active,ruptured,pulled_out\n\
+             0.5,0.5,20,bottom,10,3,0,0\n0.5,0.5,20,middle,8,1,0,0\n0.5,0.5,20,top,2,0,0,0\n\
+             0.5,0.5,20,total,20,4,0,0\n\
+             0.8,0.8,31,bottom,12,6,0,1\n0.8,0.8,31,middle,9,3,0,0\n0.8,0.8,31,top,4,1,0,0\n\
+             0.8,0.8,31,total,25,10,0,1\n",
+        )
+        .unwrap();
+        let (c, b) = read_bands_at(&d.join("fibers_bands_at.csv"), 0.8).unwrap();
+        assert_eq!(c, 0.8);
+        assert_eq!(b.crossing, [12.0, 9.0, 4.0]);
+        assert_eq!(b.active, [6.0, 3.0, 1.0]);
+        assert!(read_bands_at(&d.join("fibers_bands_at.csv"), 1.0).is_none());
         let _ = std::fs::remove_dir_all(&d);
     }
 }

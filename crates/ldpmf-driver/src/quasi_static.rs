@@ -143,6 +143,9 @@ pub struct QuasiStaticOptions {
     /// Fill-reducing ordering of the preconditioner's factor (default `Auto`: the smaller of
     /// nested dissection and AMD).
     pub ordering: Ordering,
+    /// Control values (mm) that steps land on exactly (e.g. the CMODs of requested outputs):
+    /// a step that would pass one is shortened to end on it; the increment is not changed.
+    pub landings_mm: Vec<f64>,
     /// Newton: include the fibers' opening stiffness in the facet tangents (default true;
     /// `ldpmf_assembly::system::tangent`, "Fibers"). `false` leaves the fibers out of the
     /// iteration matrix (they stay in every residual): slower convergence once fibers carry
@@ -216,6 +219,7 @@ impl Default for QuasiStaticOptions {
             average_reference: 1.0,
             ordering: Ordering::Auto,
             fiber_tangent: true,
+            landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
         }
     }
@@ -240,6 +244,13 @@ impl QuasiStaticOptions {
                 "target_mm",
                 self.target_mm.to_string(),
                 "give the final gauge value in mm (finite, non-zero)",
+            );
+        }
+        if let Some(l) = self.landings_mm.iter().find(|l| !l.is_finite()) {
+            return bad(
+                "landings_mm",
+                l.to_string(),
+                "give finite control values in mm",
             );
         }
         if !pos(self.initial_increment_mm)
@@ -1242,12 +1253,21 @@ impl QuasiStaticSolver {
             if self.stats.steps >= o.max_steps {
                 break;
             }
-            let remaining = dir * (o.target_mm - self.tau);
+            // The next stop: the target or the first landing ahead of the committed value.
+            let eps = 1e-12 * o.target_mm.abs().max(1e-3);
+            let stop = o
+                .landings_mm
+                .iter()
+                .copied()
+                .filter(|&l| dir * (l - self.tau) > eps && dir * (o.target_mm - l) > eps)
+                .min_by(|a, b| (dir * a).total_cmp(&(dir * b)))
+                .unwrap_or(o.target_mm);
+            let remaining = dir * (stop - self.tau);
             let step_inc = inc.min(remaining);
-            // The last step lands on the target exactly (no accumulated round-off: an output
-            // "at CMOD 0.5 mm" of a run to 0.5 mm must find it).
+            // The step lands on the stop exactly (no accumulated round-off: an output "at CMOD
+            // 0.5 mm" must find a step at 0.5 mm).
             let tau = if step_inc >= remaining {
-                o.target_mm
+                stop
             } else {
                 self.tau + dir * step_inc
             };

@@ -183,7 +183,8 @@ pub struct ExplicitRun {
     pub safety: f64,
     /// When a state is written to the curve; `None`: every `target_mm / 400` of the control
     /// gauge ([`DEFAULT_EXPLICIT_RECORDS`] records over the run). States at the output values
-    /// (`outputs.fpz_at_mm`, `outputs.vtu_at_mm`) and at the target are always recorded.
+    /// (`outputs.fpz_at_mm`, `outputs.vtu_at_mm`, `outputs.fibers_at_mm`) and at the target are
+    /// always recorded.
     #[serde(default)]
     pub record_every: Option<RecordEvery>,
     /// Safety limit on the number of time steps (> 0; default
@@ -381,6 +382,11 @@ pub struct Outputs {
     /// `(min_power_j_per_s: 0.001, min_combined_stress_mpa: 0.2, tension_only: true)`.
     #[serde(default)]
     pub fpz_thresholds: Option<FpzThresholds>,
+    /// Control values (mm) at which the fibers bridging the crack are counted per band
+    /// (`fibers_bands_at.csv`; beams with fibers; default [0.8], the CMOD of the paper's
+    /// Fig. 6). The last converged step is always counted (`fibers_bands.csv`).
+    #[serde(default = "default_fibers_at")]
+    pub fibers_at_mm: Vec<f64>,
     /// Fraction of the largest facet power at the peak-load step that a facet must dissipate
     /// to be in the FPZ when `fpz_thresholds` is `None` (default 0.0124, paper §5).
     #[serde(default = "default_fpz_power_fraction")]
@@ -390,6 +396,10 @@ pub struct Outputs {
 /// The paper's FPZ power threshold as a fraction of the largest facet power at the peak
 /// (Jin et al. 2016, §5: 0.001 J/s "equals to 1.24 % of the maximum").
 pub const FPZ_POWER_FRACTION_OF_PEAK: f64 = 0.0124;
+
+fn default_fibers_at() -> Vec<f64> {
+    vec![0.8]
+}
 
 fn default_fpz_power_fraction() -> f64 {
     FPZ_POWER_FRACTION_OF_PEAK
@@ -408,6 +418,7 @@ impl Default for Outputs {
             crack_half_width_mm: None,
             crack_min_opening_mm: default_min_opening(),
             fpz_thresholds: None,
+            fibers_at_mm: default_fibers_at(),
             fpz_power_fraction_of_peak: FPZ_POWER_FRACTION_OF_PEAK,
         }
     }
@@ -662,6 +673,7 @@ impl Scenario {
         for (fname, values) in [
             ("outputs.vtu_at_mm", &self.outputs.vtu_at_mm),
             ("outputs.fpz_at_mm", &self.outputs.fpz_at_mm),
+            ("outputs.fibers_at_mm", &self.outputs.fibers_at_mm),
         ] {
             if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
                 return Err(field(

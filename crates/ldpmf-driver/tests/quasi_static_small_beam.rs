@@ -247,7 +247,8 @@ fn quasi_static_small_beam_softening_tail_to_cmod_0_4() {
 /// through its peak to CMOD 0.2 mm, where the fibers carry the load: Newton with the fibers'
 /// part of the facet tangent (`ldpmf_assembly::system::tangent`, "Fibers"; before it the run
 /// stalled at CMOD 0.035 mm, docs/performance.md) reaches the target with every step converged,
-/// fibers active across the crack, and the energy balance within 1 %.
+/// fibers active across the crack (also counted at CMOD 0.1 mm, `outputs.fibers_at_mm`), and
+/// the energy balance within 1 %.
 #[test]
 fn quasi_static_small_fiber_beam_to_cmod_0_2_with_the_fiber_tangent() {
     use ldpmf_driver::commands::run::{RunSettings, run_scenario_file};
@@ -296,5 +297,16 @@ fn quasi_static_small_fiber_beam_to_cmod_0_2_with_the_fiber_tangent() {
         bands.active_bottom_plus_middle() > 0,
         "fibers bridge the crack: {bands:?}"
     );
+    // Fibers counted at the asked CMOD (`outputs.fibers_at_mm: [0.1]`), on a step the solver
+    // placed there; fewer active than at CMOD 0.2 mm, never more crossing the crack than
+    // there are crossings.
+    assert_eq!(r.fiber_bands_at.len(), 1);
+    let at = &r.fiber_bands_at[0];
+    assert!((at.control_mm - 0.1).abs() < 1e-9, "{}", at.control_mm);
+    assert!(at.counts.fibers_in_crack() > 0);
+    assert!(at.counts.active_bottom_plus_middle() <= bands.active_bottom_plus_middle());
+    let csv = std::fs::read_to_string(out.join("fibers_bands_at.csv")).unwrap();
+    assert!(csv.starts_with("at_mm,control_mm,step,band,"), "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -14,6 +14,7 @@
 //! | `en14651.csv`, `en14651.md` | beams: f_L, f_R,1..4 (EN 14651 §9), fib MC2010 class |
 //! | `astm_c1550.csv`, `astm_c1550.md` | panels: energy to 5, 10, 20, 40 mm (ASTM C1550) |
 //! | `fibers_bands.csv` | beams with fibers: fibers bridging the crack per third of the ligament |
+//! | `fibers_bands_at.csv` | beams with fibers: the same at `outputs.fibers_at_mm` (default CMOD 0.8 mm, paper Fig. 6) |
 //! | `fpz.csv` | beams: fracture process zone at the chosen CMODs (paper §5, Table 7) |
 //! | `snapshots.pvd`, `snapshot_*_{facets,nodes,fe}.vtu` | ParaView series |
 //! | `summary.md` | the tables, wall times, solver statistics |
@@ -227,6 +228,19 @@ pub struct FpzRow {
     pub summary: FpzSummary,
 }
 
+/// The fibers bridging the crack at one asked control value (`outputs.fibers_at_mm`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FiberBandsRow {
+    /// The asked control value, mm.
+    pub at_mm: f64,
+    /// The control value of the step used, mm (first passage).
+    pub control_mm: f64,
+    /// The step.
+    pub step: usize,
+    /// The counts per band (`postprocess::fiber_bands`).
+    pub counts: FiberBandCounts,
+}
+
 /// Wall times of a run, s.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Timings {
@@ -283,6 +297,9 @@ pub struct RunReport {
     pub astm_c1550: Option<AstmC1550Result>,
     /// Beams with fibers: fibers bridging the crack at the last converged step.
     pub fiber_bands: Option<FiberBandCounts>,
+    /// Beams with fibers: fibers bridging the crack at the asked control values that the run
+    /// reached (`outputs.fibers_at_mm`).
+    pub fiber_bands_at: Vec<FiberBandsRow>,
     /// Beams: the FPZ at the asked CMODs that the run reached.
     pub fpz: Vec<FpzRow>,
     /// Solver statistics.
@@ -539,6 +556,11 @@ struct StepOutputs<'a> {
     fpz_next: usize,
     fpz_options: FpzOptions,
     fpz: Vec<FpzRow>,
+    /// Beams: the crack ligament of the fiber counts.
+    ligament: Option<CrackLigament>,
+    fibers_at: Vec<f64>,
+    fibers_next: usize,
+    fiber_bands_at: Vec<FiberBandsRow>,
     /// Dissipated energy of every facet at the previous record, N mm.
     prev_dissipated: Vec<f64>,
     cur_dissipated: Vec<f64>,
@@ -562,14 +584,16 @@ struct StepOutputs<'a> {
 const CURVE_REWRITE_S: f64 = 1.0;
 
 impl StepOutputs<'_> {
-    /// The next control value (mm) at which an output (FPZ or VTU) is still due.
+    /// The next control value (mm) at which an output (FPZ, VTU, fiber counts) is still due.
     fn next_event_mm(&self) -> Option<f64> {
-        let f = self.fpz_at.get(self.fpz_next).copied();
-        let v = self.vtu_at.get(self.vtu_next).copied();
-        match (f, v) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
+        [
+            self.fpz_at.get(self.fpz_next).copied(),
+            self.vtu_at.get(self.vtu_next).copied(),
+            self.fibers_at.get(self.fibers_next).copied(),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min)
     }
 
     /// Records one state (`sys` holds it, committed): curve row, FPZ and VTU outputs whose
@@ -667,6 +691,25 @@ impl StepOutputs<'_> {
                         summary,
                     }),
                     Err(e) => self.notes.push(format!("FPZ at {at} mm: {e}")),
+                }
+            }
+        }
+        while self.fibers_next < self.fibers_at.len()
+            && reached(control, self.fibers_at[self.fibers_next])
+        {
+            let at = self.fibers_at[self.fibers_next];
+            self.fibers_next += 1;
+            if let (Some(lig), Some(crossings)) = (&self.ligament, fiber_crossings(sys)) {
+                match count_fibers(&crossings, lig) {
+                    Ok(counts) => self.fiber_bands_at.push(FiberBandsRow {
+                        at_mm: at,
+                        control_mm: control,
+                        step: rec.step,
+                        counts,
+                    }),
+                    Err(e) => self
+                        .notes
+                        .push(format!("fibers bridging the crack at {at} mm: {e}")),
                 }
             }
         }
@@ -1007,6 +1050,8 @@ fn run_in_pool(
     vtu_at.sort_by(f64::total_cmp);
     let mut fpz_at = scenario.outputs.fpz_at_mm.clone();
     fpz_at.sort_by(f64::total_cmp);
+    let mut fibers_at = scenario.outputs.fibers_at_mm.clone();
+    fibers_at.sort_by(f64::total_cmp);
     let (fpz_options, ligament) = match &built {
         Built::Beam(b) => {
             let o = FpzOptions {
@@ -1057,6 +1102,10 @@ fn run_in_pool(
         fpz_next: 0,
         fpz_options,
         fpz: Vec::new(),
+        ligament,
+        fibers_at,
+        fibers_next: 0,
+        fiber_bands_at: Vec::new(),
         prev_dissipated: vec![0.0; n_facets],
         cur_dissipated: vec![0.0; n_facets],
         prev_control: 0.0,
@@ -1137,6 +1186,7 @@ fn run_in_pool(
         en14651: None,
         astm_c1550: None,
         fiber_bands,
+        fiber_bands_at: std::mem::take(&mut outs.fiber_bands_at),
         fpz: std::mem::take(&mut outs.fpz),
         stats,
         timings: Timings {
@@ -1218,6 +1268,12 @@ fn run_in_pool(
         write_text(&out_dir.join("astm_c1550.csv"), &r.to_csv())?;
         write_text(&out_dir.join("astm_c1550.md"), &r.to_markdown())?;
     }
+    if !report.fiber_bands_at.is_empty() {
+        write_text(
+            &out_dir.join("fibers_bands_at.csv"),
+            &fiber_bands_at_csv(&report.fiber_bands_at),
+        )?;
+    }
     if let Some(c) = &report.fiber_bands {
         write_text(&out_dir.join("fibers_bands.csv"), &fiber_bands_csv(c))?;
     }
@@ -1263,6 +1319,13 @@ fn run_quasi_static(
     let mut options = qs.options.clone();
     options.control_gauge = control_gauge;
     options.target_mm = qs.target_mm;
+    // Steps land on the control values of the requested outputs.
+    options.landings_mm.extend(
+        outs.fpz_at
+            .iter()
+            .chain(&outs.vtu_at)
+            .chain(&outs.fibers_at),
+    );
     let t0 = Instant::now();
     let mut solver = QuasiStaticSolver::new(sys, options).map_err(|e| RunError::Solver {
         scenario: path.to_path_buf(),
@@ -1495,25 +1558,42 @@ pub fn model_code_line(results: &[En14651Result]) -> String {
 /// total.
 pub fn fiber_bands_csv(c: &FiberBandCounts) -> String {
     let mut s = String::from("band,crossing,active,ruptured,pulled_out\n");
-    let total = [c.bottom, c.middle, c.top]
-        .iter()
-        .fold((0, 0, 0, 0), |a, b| {
-            (
-                a.0 + b.crossing,
-                a.1 + b.active,
-                a.2 + b.ruptured,
-                a.3 + b.pulled_out,
-            )
-        });
-    for (name, b) in [("bottom", c.bottom), ("middle", c.middle), ("top", c.top)] {
-        let _ = writeln!(
-            s,
-            "{name},{},{},{},{}",
-            b.crossing, b.active, b.ruptured, b.pulled_out
-        );
+    for (name, [n, a, r, p]) in band_lines(c) {
+        let _ = writeln!(s, "{name},{n},{a},{r},{p}");
     }
-    let _ = writeln!(s, "total,{},{},{},{}", total.0, total.1, total.2, total.3);
     s
+}
+
+/// `fibers_bands_at.csv`: the rows of [`fiber_bands_csv`] at every asked control value reached
+/// (`outputs.fibers_at_mm`), prefixed by the asked value, the step's control value (mm) and the
+/// step.
+pub fn fiber_bands_at_csv(rows: &[FiberBandsRow]) -> String {
+    let mut s = String::from("at_mm,control_mm,step,band,crossing,active,ruptured,pulled_out\n");
+    for row in rows {
+        for (name, [n, a, r, p]) in band_lines(&row.counts) {
+            let _ = writeln!(
+                s,
+                "{},{},{},{name},{n},{a},{r},{p}",
+                row.at_mm, row.control_mm, row.step
+            );
+        }
+    }
+    s
+}
+
+/// (band, [crossing, active, ruptured, pulled out]) for the three bands and their total.
+fn band_lines(c: &FiberBandCounts) -> [(&'static str, [usize; 4]); 4] {
+    let row = |b: &crate::postprocess::fiber_bands::BandCount| {
+        [b.crossing, b.active, b.ruptured, b.pulled_out]
+    };
+    let (bo, mi, to) = (row(&c.bottom), row(&c.middle), row(&c.top));
+    let total = std::array::from_fn(|k| bo[k] + mi[k] + to[k]);
+    [
+        ("bottom", bo),
+        ("middle", mi),
+        ("top", to),
+        ("total", total),
+    ]
 }
 
 /// `fpz.csv`: one row per asked CMOD reached (paper Table 7 columns and more).
@@ -1660,6 +1740,19 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
     }
     if let Some(a) = &r.astm_c1550 {
         let _ = writeln!(s, "## ASTM C1550\n\n{}\n", a.to_markdown());
+    }
+    for row in &r.fiber_bands_at {
+        let _ = writeln!(
+            s,
+            "## Fibers bridging the crack at {} {} mm (step {}, {:.4} mm; active: opening > 2 v_d)\n\n\
+             ```\n{}```\nActive in bottom + middle: {}\n",
+            control.name(),
+            row.at_mm,
+            row.step,
+            row.control_mm,
+            fiber_bands_csv(&row.counts),
+            row.counts.active_bottom_plus_middle()
+        );
     }
     if let Some(c) = &r.fiber_bands {
         let _ = writeln!(
