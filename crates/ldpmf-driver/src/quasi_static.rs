@@ -16,16 +16,20 @@
 //! increment; each correction solves the bordered system
 //!
 //! ```text
-//! K a = −r,   K b = −k_λ,   Δλ = (τ − c·(q + a) − c_λ λ) / (c·b + c_λ),   Δq = a + Δλ b
+//! [ K      k_λ ] [Δq]   [ −r        ]
+//! [ c_qᵀ   c_λ ] [Δλ] = [ τ − gauge ]
 //! ```
 //!
-//! with K the secant stiffness of the trial state (facet secant moduli σ/ε clamped to
-//! [floor, elastic], `Model::trial_secant_moduli_into`) — a positive definite stand-in for the
-//! tangent, which is indefinite in softening. K is never assembled for the products: conjugate
-//! gradients use the matrix-free product (`StiffnessOperator`), preconditioned by a sparse
-//! Cholesky factor (faer) of K assembled at some earlier state: the elastic K at the start,
-//! refactored (symbolic analysis reused) when a CG solve needs more than
-//! [`QuasiStaticOptions::refactor_iterations`] iterations.
+//! with K, by default ([`Linearization::Tangent`]), the algorithmic tangent of the trial state:
+//! every facet's ∂t/∂ε by finite differences of the law, the crossing fibers' part included
+//! ([`QuasiStaticOptions::fiber_tangent`]; `ldpmf_assembly::system::tangent`). K is never
+//! assembled for the products: restarted GMRES uses the matrix-free product
+//! (`StiffnessOperator::apply_tangent`), right-preconditioned by a sparse Cholesky factor
+//! (faer; `preconditioner`) of the stiffness with the positive part of the tangent's diagonal,
+//! refactored (symbolic analysis and ordering reused, [`QuasiStaticOptions::ordering`]) when a
+//! solve needs more than [`QuasiStaticOptions::refactor_iterations`] iterations; the factor is
+//! f32 by default ([`QuasiStaticOptions::preconditioner_precision`]). [`Linearization::Secant`]
+//! (secant moduli σ/ε, positive definite, conjugate gradients) is kept for comparison.
 //!
 //! **Convergence** of a step: ‖r‖ ≤ tol · R_ref with moments scaled by a length
 //! (N mm → N over the mean facet length) and R_ref = max(|R|, 0.01 R_peak, w · mean |R|) (R the

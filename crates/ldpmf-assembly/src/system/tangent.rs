@@ -22,8 +22,6 @@ use crate::model::Model;
 
 /// Facets per rayon task.
 const FACET_CHUNK: usize = 2048;
-/// Facets with crossings per rayon task.
-const FIBER_FACET_CHUNK: usize = 256;
 
 /// The tangent of one facet: rows σ_N, σ_M, σ_L; columns ε_N, ε_M, ε_L (MPa).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,27 +113,21 @@ fn add_fiber_tangents(model: &Model, out: &mut [FacetTangent]) {
         1.0 / p.e_t(),
     ));
     let fa = &model.facets;
-    let added: Vec<(usize, Matrix3<f64>)> = fb
-        .facets_with_crossings()
-        .par_iter()
-        .with_min_len(FIBER_FACET_CHUNK)
-        .filter_map(|&f| {
-            let (g, a) = fb.trial_stiffness(p, f);
-            if g == Matrix3::zeros() && a == FacetVector::ZERO {
-                return None;
-            }
-            let d = out[f].stress_per_strain;
-            let area = fa.geometry[f].area;
-            let scale = fa.constants[f].length() / area;
-            let mut t = g * (Matrix3::identity() - compliance * d) * scale;
-            // The activation factor's slope: the traction's change with ε_N at a fixed opening.
-            t[(0, 0)] += a.n / area;
-            t[(1, 0)] += a.m / area;
-            t[(2, 0)] += a.l / area;
-            Some((f, t))
-        })
-        .collect();
-    for (f, t) in added {
+    // Sequential and in place: a few hundred facets with crossings, three law calls per
+    // crossing (no allocation; the same bits with any thread count).
+    for &f in fb.facets_with_crossings() {
+        let (g, a) = fb.trial_stiffness(p, f);
+        if g == Matrix3::zeros() && a == FacetVector::ZERO {
+            continue;
+        }
+        let d = out[f].stress_per_strain;
+        let area = fa.geometry[f].area;
+        let scale = fa.constants[f].length() / area;
+        let mut t = g * (Matrix3::identity() - compliance * d) * scale;
+        // The activation factor's slope: the traction's change with ε_N at a fixed opening.
+        t[(0, 0)] += a.n / area;
+        t[(1, 0)] += a.m / area;
+        t[(2, 0)] += a.l / area;
         out[f].stress_per_strain += t;
     }
 }
