@@ -20,61 +20,21 @@ mod model_common;
 use ldpmf_assembly::kinematics::{NodeDofs, NodeLoad, facet_strain, nodal_loads};
 use ldpmf_assembly::model::Model;
 use ldpmf_assembly::model::fibers::activation;
-use ldpmf_assembly::nalgebra::{Matrix3, Point3, Vector3};
+use ldpmf_assembly::nalgebra::{Matrix3, Vector3};
 use ldpmf_assembly::system::{FacetTangent, trial_tangents_into};
-use ldpmf_constitutive::fiber::{CrossingRegime, FiberLaw, FiberParams, update_crossing};
+use ldpmf_constitutive::fiber::{CrossingRegime, update_crossing};
 use ldpmf_constitutive::frame::FacetVector;
 use ldpmf_constitutive::matrix::{FacetStress, MatrixParams};
-use ldpmf_geometry::crossing::FiberCrossing;
-use ldpmf_geometry::tessellation::tessellate_tet;
-use model_common::crosscode_params;
+use model_common::{crosscode_params, sf_law};
 use proptest::prelude::*;
 
-/// The SF fiber of the paper (data/fibers/sf.ron, Tables 1 and 4).
-fn sf_law() -> FiberLaw {
-    let p = FiberParams::from_ron_str(include_str!("../../../data/fibers/sf.ron"), "sf.ron")
-        .expect("sf.ron");
-    FiberLaw::new(&p, None).expect("law")
-}
-
-/// One tetrahedron (mm) and its 12 facets (as tests/model_fibers.rs).
-fn single_tet() -> (
-    Vec<Point3<f64>>,
-    Vec<[usize; 4]>,
-    Vec<ldpmf_geometry::tessellation::Facet>,
-) {
-    let x = [
-        Point3::new(0.0, 0.0, 0.0),
-        Point3::new(12.0, 0.5, -0.3),
-        Point3::new(4.0, 11.0, 0.7),
-        Point3::new(3.5, 4.0, 10.5),
-    ];
-    let r = [3.0, 3.5, 4.0, 3.2];
-    let facets = tessellate_tet(0, [0, 1, 2, 3], &x, &r).expect("tessellation");
-    (x.to_vec(), vec![[0, 1, 2, 3]], facets.to_vec())
-}
-
 /// The facet the fiber crosses.
-const FACET: usize = 0;
+const FACET: usize = model_common::FIBER_FACET;
 
 /// A model with one SF fiber crossing facet 0 at its centroid (inclined by `angle_deg` from
 /// n towards m; embedded lengths 8 and 17 mm) and the same model without it.
 fn models(angle_deg: f64) -> (Model, Model) {
-    let (nodes, tets, facets) = single_tet();
-    let bare = Model::new(&nodes, &tets, &facets, crosscode_params()).expect("model");
-    let mut with = bare.clone();
-    let fr = bare.facets.geometry[FACET].frame;
-    let a = angle_deg.to_radians();
-    let crossing = FiberCrossing {
-        facet: FACET,
-        fiber: 0,
-        direction: (fr.n * a.cos() + fr.m * a.sin()).normalize(),
-        l_short: 8.0,
-        l_long: 17.0,
-        point: bare.facets.geometry[FACET].centroid,
-    };
-    with.attach_fiber_crossings(&[crossing], sf_law())
-        .expect("attach");
+    let (with, bare, _) = model_common::single_fiber_models(angle_deg);
     (with, bare)
 }
 

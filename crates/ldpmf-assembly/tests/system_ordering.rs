@@ -16,12 +16,10 @@ use ldpmf_assembly::faer::sparse::linalg::cholesky::{
 };
 use ldpmf_assembly::model::Model;
 use ldpmf_assembly::model::dofs::Dof;
-use ldpmf_assembly::nalgebra::Point3;
 use ldpmf_assembly::system::ordering::NestedDissection;
 use ldpmf_assembly::system::{
     LoadedDof, StiffnessPattern, StructuralSystem, SystemDof, SystemNode, SystemSpec,
 };
-use ldpmf_geometry::tessellation::tessellate_tet;
 use model_common::crosscode_params;
 
 /// The shared hybrid LDPM + FE cube with a loading plate (`system::fixtures`).
@@ -230,17 +228,10 @@ fn nested_dissection_factor_is_comparable_with_amd() {
     );
 }
 
-/// One tetrahedron (mm) and its 12 facets (the set-up of tests/model_fibers.rs).
+/// One tetrahedron (mm) and its 12 facets (`model_common::single_tet`).
 fn single_tet_model() -> Model {
-    let x = [
-        Point3::new(0.0, 0.0, 0.0),
-        Point3::new(12.0, 0.5, -0.3),
-        Point3::new(4.0, 11.0, 0.7),
-        Point3::new(3.5, 4.0, 10.5),
-    ];
-    let r = [3.0, 3.5, 4.0, 3.2];
-    let facets = tessellate_tet(0, [0, 1, 2, 3], &x, &r).expect("tessellation");
-    Model::new(&x, &[[0, 1, 2, 3]], &facets, crosscode_params()).expect("model")
+    let (x, tets, facets) = model_common::single_tet();
+    Model::new(&x, &tets, &facets, crosscode_params()).expect("model")
 }
 
 /// (5): small and degenerate systems do not panic and still give a valid order: a single

@@ -1,10 +1,12 @@
 //! Shared helpers of the model tests: a small generated prism (6–12 mm Fuller grading, the
-//! cross-code benchmark's) and a deterministic displacement field.
+//! cross-code benchmark's), a deterministic displacement field, one tessellated tetrahedron
+//! and the paper's SF fiber law.
 #![allow(dead_code)]
 
 use ldpmf_assembly::kinematics::NodeDofs;
 use ldpmf_assembly::model::Model;
-use ldpmf_assembly::nalgebra::Vector3;
+use ldpmf_assembly::nalgebra::{Point3, Vector3};
+use ldpmf_constitutive::fiber::{FiberLaw, FiberParams};
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_geometry::mesostructure::Mesostructure;
 
@@ -45,4 +47,59 @@ pub fn field(model: &Model, a: f64) -> Vec<NodeDofs> {
             )
         })
         .collect()
+}
+
+/// The SF fiber of the paper (data/fibers/sf.ron, Tables 1 and 4).
+pub fn sf_law() -> FiberLaw {
+    let p = FiberParams::from_ron_str(include_str!("../../../../data/fibers/sf.ron"), "sf.ron")
+        .expect("sf.ron");
+    FiberLaw::new(&p, None).expect("law")
+}
+
+/// One tetrahedron (mm) and its 12 facets.
+pub fn single_tet() -> (
+    Vec<Point3<f64>>,
+    Vec<[usize; 4]>,
+    Vec<ldpmf_geometry::tessellation::Facet>,
+) {
+    let x = [
+        Point3::new(0.0, 0.0, 0.0),
+        Point3::new(12.0, 0.5, -0.3),
+        Point3::new(4.0, 11.0, 0.7),
+        Point3::new(3.5, 4.0, 10.5),
+    ];
+    let r = [3.0, 3.5, 4.0, 3.2];
+    let facets = ldpmf_geometry::tessellation::tessellate_tet(0, [0, 1, 2, 3], &x, &r)
+        .expect("tessellation");
+    (x.to_vec(), vec![[0, 1, 2, 3]], facets.to_vec())
+}
+
+/// The facet of [`single_tet`] that [`single_fiber_models`] puts its fiber through, and the
+/// fiber's embedded lengths (mm).
+pub const FIBER_FACET: usize = 0;
+pub const FIBER_L_SHORT: f64 = 8.0;
+pub const FIBER_L_LONG: f64 = 17.0;
+
+/// [`single_tet`] with the cross-code matrix and one SF fiber ([`sf_law`]) through facet
+/// [`FIBER_FACET`] at its centroid, inclined by `angle_deg` from n towards m, embedded
+/// [`FIBER_L_SHORT`] and [`FIBER_L_LONG`]: (with the fiber, without it, the crossing).
+pub fn single_fiber_models(
+    angle_deg: f64,
+) -> (Model, Model, ldpmf_geometry::crossing::FiberCrossing) {
+    let (nodes, tets, facets) = single_tet();
+    let bare = Model::new(&nodes, &tets, &facets, crosscode_params()).expect("model");
+    let mut with = bare.clone();
+    let fr = bare.facets.geometry[FIBER_FACET].frame;
+    let a = angle_deg.to_radians();
+    let crossing = ldpmf_geometry::crossing::FiberCrossing {
+        facet: FIBER_FACET,
+        fiber: 0,
+        direction: (fr.n * a.cos() + fr.m * a.sin()).normalize(),
+        l_short: FIBER_L_SHORT,
+        l_long: FIBER_L_LONG,
+        point: bare.facets.geometry[FIBER_FACET].centroid,
+    };
+    with.attach_fiber_crossings(&[crossing], sf_law())
+        .expect("attach");
+    (with, bare, crossing)
 }
