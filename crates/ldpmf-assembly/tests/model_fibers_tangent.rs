@@ -54,6 +54,19 @@ fn forces(model: &mut Model, u: &[NodeDofs]) -> Vec<NodeLoad> {
     f
 }
 
+/// [`models`] with facet 0 cracked (opening 0.002 mm normal, 0.0005 and 0.0006 mm
+/// tangential) and committed, both models.
+fn cracked_models(angle_deg: f64) -> (Model, Model) {
+    let (mut with, mut bare) = models(angle_deg);
+    let lf = with.facets.geometry[FACET].length;
+    let crack = strained(&with, [0.002 / lf, 0.0005 / lf, 0.0006 / lf]);
+    forces(&mut with, &crack);
+    forces(&mut bare, &crack);
+    with.commit();
+    bare.commit();
+    (with, bare)
+}
+
 fn tangents(model: &Model, with_fibers: bool) -> Vec<FacetTangent> {
     let mut t = vec![FacetTangent::diagonal(0.0, 0.0); model.n_facets()];
     trial_tangents_into(model, with_fibers, &mut t);
@@ -284,15 +297,10 @@ fn fiber_tangent_matches_finite_differences_inside_the_activation_window() {
         (20.0, 0.5, [0.0036, 0.003], true),
         (0.0, 0.2, [0.0036, 0.003], true),
     ] {
-        let (mut with, mut bare) = models(angle);
+        let (mut with, mut bare) = cracked_models(angle);
         let g = with.facets.geometry[FACET];
         let (lf, area) = (g.length, g.area);
         let ea = window(&with.params);
-        let crack = strained(&with, [0.002 / lf, 0.0005 / lf, 0.0006 / lf]);
-        forces(&mut with, &crack);
-        forces(&mut bare, &crack);
-        with.commit();
-        bare.commit();
         let e_b = [tau * ea, shear[0] / lf, shear[1] / lf];
         let u_b = strained(&with, e_b);
         forces(&mut with, &u_b);
@@ -394,14 +402,9 @@ fn fiber_tangent_matches_finite_differences_inside_the_activation_window() {
 #[test]
 fn fiber_activation_is_continuous_across_closure() {
     for (angle, shear) in [(0.0, 0.003), (20.0, 0.001)] {
-        let (mut with, mut bare) = models(angle);
+        let (mut with, mut bare) = cracked_models(angle);
         let lf = with.facets.geometry[FACET].length;
         let ea = window(&with.params);
-        let crack = strained(&with, [0.002 / lf, 0.0005 / lf, 0.0006 / lf]);
-        forces(&mut with, &crack);
-        forces(&mut bare, &crack);
-        with.commit();
-        bare.commit();
         let bridging = |with: &mut Model, bare: &mut Model, eps_n: f64| {
             let u = strained(with, [eps_n, shear / lf, 1.2 * shear / lf]);
             let fw = flat(&forces(with, &u));

@@ -11,6 +11,7 @@ use ldpmf_assembly::faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
+use ldpmf_assembly::faer::traits::ComplexField;
 use ldpmf_assembly::faer::{Conj, Mat, Par, Side};
 use ldpmf_assembly::system::StructuralSystem;
 use ldpmf_assembly::system::ordering::NestedDissection;
@@ -173,34 +174,47 @@ impl Preconditioner {
     pub(super) fn solve(&mut self, r: &[f64], z: &mut [f64]) {
         let stack = MemStack::new(&mut self.scratch);
         match &self.values {
-            Values::F64(values) => {
-                for (i, v) in r.iter().enumerate() {
-                    self.rhs64[(i, 0)] = *v;
-                }
-                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
-                    Conj::No,
-                    self.rhs64.as_mut(),
-                    Par::Seq,
-                    stack,
-                );
-                for (i, v) in z.iter_mut().enumerate() {
-                    *v = self.rhs64[(i, 0)];
-                }
-            }
-            Values::F32(values) => {
-                for (i, v) in r.iter().enumerate() {
-                    self.rhs32[(i, 0)] = *v as f32;
-                }
-                LltRef::new(&self.symbolic, values).solve_in_place_with_conj(
-                    Conj::No,
-                    self.rhs32.as_mut(),
-                    Par::Seq,
-                    stack,
-                );
-                for (i, v) in z.iter_mut().enumerate() {
-                    *v = f64::from(self.rhs32[(i, 0)]);
-                }
-            }
+            Values::F64(values) => solve_in(
+                &self.symbolic,
+                values,
+                &mut self.rhs64,
+                stack,
+                r,
+                z,
+                |v| v,
+                |v| v,
+            ),
+            Values::F32(values) => solve_in(
+                &self.symbolic,
+                values,
+                &mut self.rhs32,
+                stack,
+                r,
+                z,
+                |v| v as f32,
+                f64::from,
+            ),
         }
+    }
+}
+
+/// z = (L Lᵀ)⁻¹ r with the factor `values` in the arithmetic T, through the buffer `rhs`.
+#[allow(clippy::too_many_arguments)]
+fn solve_in<T: ComplexField + Copy>(
+    symbolic: &SymbolicCholesky<usize>,
+    values: &[T],
+    rhs: &mut Mat<T>,
+    stack: &mut MemStack,
+    r: &[f64],
+    z: &mut [f64],
+    to: impl Fn(f64) -> T,
+    from: impl Fn(T) -> f64,
+) {
+    for (i, v) in r.iter().enumerate() {
+        rhs[(i, 0)] = to(*v);
+    }
+    LltRef::new(symbolic, values).solve_in_place_with_conj(Conj::No, rhs.as_mut(), Par::Seq, stack);
+    for (i, v) in z.iter_mut().enumerate() {
+        *v = from(rhs[(i, 0)]);
     }
 }
