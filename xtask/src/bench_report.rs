@@ -43,6 +43,11 @@ pub struct BenchArgs {
     /// Threads per run (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Runs (seeds of a mix) at the same time (default 1). On the 2-core machine
+    /// `--jobs 2 --threads 1` gives the most runs per hour (one facet sweep gains only 12 %
+    /// from a second thread, docs/performance.md); results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
     /// Do not run: rebuild the report from the run folders of an earlier bench (same
     /// options).
     #[arg(long)]
@@ -275,21 +280,42 @@ pub fn run_seeds(
     runs_dir: &Path,
     abscissa: &str,
 ) -> Vec<RunRecord> {
-    seeds
-        .iter()
-        .map(|&seed| {
-            run_one(
-                scenario,
-                mix,
-                seed,
-                target_mm,
-                &runs_dir.join(mix).join(format!("seed-{seed}")),
-                a.threads,
-                a.replot,
-                abscissa,
-            )
-        })
-        .collect()
+    let one = |seed: u64| {
+        run_one(
+            scenario,
+            mix,
+            seed,
+            target_mm,
+            &runs_dir.join(mix).join(format!("seed-{seed}")),
+            a.threads,
+            a.replot,
+            abscissa,
+        )
+    };
+    let jobs = a.jobs.clamp(1, seeds.len().max(1));
+    if jobs == 1 || a.replot {
+        return seeds.iter().map(|&s| one(s)).collect();
+    }
+    // `jobs` workers take the seeds in order; the records are put back in seed order.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::with_capacity(seeds.len()));
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(&seed) = seeds.get(k) else { break };
+                    let rec = one(seed);
+                    if let Ok(mut d) = done.lock() {
+                        d.push((k, rec));
+                    }
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_else(|e| e.into_inner());
+    done.sort_by_key(|e| e.0);
+    done.into_iter().map(|e| e.1).collect()
 }
 
 fn read_run(dir: &Path, mix: &str, seed: u64, target_mm: f64, abscissa: &str) -> RunRecord {

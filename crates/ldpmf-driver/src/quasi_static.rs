@@ -67,8 +67,11 @@ use preconditioner::Preconditioner;
 
 use ldpmf_assembly::faer;
 use ldpmf_assembly::model::stiffness::FacetModuli;
+use ldpmf_assembly::system::condensation::ReducedAssembly;
 use ldpmf_assembly::system::operator::{StiffnessOperator, StiffnessPattern};
-use ldpmf_assembly::system::{FacetTangent, StructuralSystem, SystemError, trial_tangents_into};
+use ldpmf_assembly::system::{
+    FacetTangent, StaticCondensation, StructuralSystem, SystemError, trial_tangents_into,
+};
 
 /// Options of the quasi-static solver (lengths mm).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -155,6 +158,11 @@ pub struct QuasiStaticOptions {
     /// iteration matrix (they stay in every residual): slower convergence once fibers carry
     /// the load; kept for comparison.
     pub fiber_tangent: bool,
+    /// Eliminate the unknowns that only the elastic FE end zones load, exactly, before the
+    /// iteration (static condensation, `ldpmf_assembly::system::condensation`; default true).
+    /// The iteration then runs on the LDPM unknowns and the FE interface only; the converged
+    /// states are the same to the tolerance. `false`: iterate on every unknown.
+    pub condense_end_zones: bool,
 }
 
 /// Floating-point format of the preconditioner's factor.
@@ -223,6 +231,7 @@ impl Default for QuasiStaticOptions {
             average_reference: 1.0,
             ordering: Ordering::Auto,
             fiber_tangent: true,
+            condense_end_zones: true,
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
         }
@@ -433,6 +442,11 @@ pub struct SolverStats {
     pub factorizations: usize,
     /// Entries of the preconditioner's Cholesky factor L (its size; the ordering's measure).
     pub factor_entries: usize,
+    /// Unknowns the iteration runs on: all of the system's, or the retained ones of the static
+    /// condensation ([`QuasiStaticOptions::condense_end_zones`]).
+    pub iterated_unknowns: usize,
+    /// Entries of the condensed FE interior blocks' Cholesky factors (0 without condensation).
+    pub condensation_factor_entries: usize,
     /// Time in residual sweeps.
     pub residual_s: f64,
     /// Time in CG (products and preconditioner solves).
@@ -493,6 +507,15 @@ impl StepRecord {
 pub struct QuasiStaticSolver {
     options: QuasiStaticOptions,
     pattern: StiffnessPattern,
+    /// The static condensation of the FE end zones and the pattern of the condensed matrix
+    /// ([`QuasiStaticOptions::condense_end_zones`]); every vector of the solver is then in the
+    /// retained unknowns.
+    condensation: Option<(StaticCondensation, ReducedAssembly)>,
+    /// Condensed runs: the full unknowns with zero condensed entries (residuals), the expanded
+    /// ones (committed states) and the full residual.
+    q_full: Vec<f64>,
+    q_expanded: Vec<f64>,
+    r_full: Vec<f64>,
     factor: Preconditioner,
     op: StiffnessOperator,
     /// Iteration moduli (trial secant, floored).
@@ -569,16 +592,46 @@ impl QuasiStaticSolver {
         options.validate(sys.spec.gauges.len())?;
         faer::set_global_parallelism(faer::Par::Seq);
         let t0 = Instant::now();
-        let n = sys.n_unknowns();
+        let n_full = sys.n_unknowns();
         let pattern = StiffnessPattern::new(sys);
         let elastic = sys.model.elastic_facet_moduli();
         let moduli = vec![elastic; sys.model.n_facets()];
-        let k = pattern.assemble(sys, &moduli)?;
-        let factor =
-            Preconditioner::new(sys, &k, options.ordering, options.preconditioner_precision)?;
+        let (c_q_full, c_lambda) = sys.gauge_in_unknowns(options.control_gauge);
+        let keep: Vec<usize> = c_q_full.iter().map(|e| e.0).collect();
+        let condensation = if options.condense_end_zones {
+            StaticCondensation::new(sys, &keep)?
+        } else {
+            None
+        };
+        let k_full = pattern.assemble(sys, &moduli)?;
+        let condensation = condensation.map(|c| {
+            let ra = c.reduced_assembly(&k_full);
+            (c, ra)
+        });
+        let (k, subset, c_q) = match &condensation {
+            Some((c, ra)) => {
+                let c_q = c_q_full
+                    .iter()
+                    .filter_map(|&(j, w)| c.reduced_index(j).map(|k| (k, w)))
+                    .collect();
+                (c.reduce(ra, &k_full, None)?, Some(c.retained()), c_q)
+            }
+            None => (k_full, None, c_q_full),
+        };
+        let n = k.nrows();
+        let factor = Preconditioner::new(
+            sys,
+            &k,
+            subset,
+            options.ordering,
+            options.preconditioner_precision,
+        )?;
         let factor_entries = factor.factor_entries();
-        let stiffness_diagonal = pattern.diagonal(&k);
-        let (c_q, c_lambda) = sys.gauge_in_unknowns(options.control_gauge);
+        let stiffness_diagonal = match &condensation {
+            Some((_, ra)) => ra.diagonal(&k),
+            None => pattern.diagonal(&k),
+        };
+        let full_index = |j: usize| subset.map_or(j, |s| s[j]);
         let lay = *sys.layout();
         let lref = {
             let l = &sys.model.facets.geometry;
@@ -590,7 +643,7 @@ impl QuasiStaticSolver {
         };
         let row_weight = (0..n)
             .map(|j| {
-                let d = lay.dof_at(sys.map.unknown_dof(j));
+                let d = lay.dof_at(sys.map.unknown_dof(full_index(j)));
                 if d.dof.is_translation() {
                     1.0
                 } else {
@@ -601,6 +654,10 @@ impl QuasiStaticSolver {
         let stats = SolverStats {
             factorizations: 1,
             factor_entries,
+            iterated_unknowns: n,
+            condensation_factor_entries: condensation
+                .as_ref()
+                .map_or(0, |(c, _)| c.factor_entries()),
             factor_s: t0.elapsed().as_secs_f64(),
             ..Default::default()
         };
@@ -608,6 +665,10 @@ impl QuasiStaticSolver {
         Ok(Self {
             options,
             pattern,
+            condensation,
+            q_full: vec![0.0; n_full],
+            q_expanded: vec![0.0; n_full],
+            r_full: vec![0.0; n_full],
             factor,
             op: StiffnessOperator::new(sys),
             tangents: vec![
@@ -704,7 +765,10 @@ impl QuasiStaticSolver {
             }
         }
         let shift = self.bridging.then_some(self.shift.as_slice());
-        let k = self.pattern.assemble_shifted(sys, &self.moduli, shift)?;
+        let k = match &self.condensation {
+            Some((c, ra)) => c.reduce(ra, &self.pattern.assemble(sys, &self.moduli)?, shift)?,
+            None => self.pattern.assemble_shifted(sys, &self.moduli, shift)?,
+        };
         self.stats.assembly_s += t0.elapsed().as_secs_f64();
         self.factor.factorize(&k)?;
         self.stats.factorizations += 1;
@@ -731,7 +795,16 @@ impl QuasiStaticSolver {
     ) -> Result<f64, QuasiStaticError> {
         let t0 = Instant::now();
         let q: &[f64] = if use_trial_q { &self.w.qt } else { &self.q };
-        let r = sys.trial_residual(q, lambda, &mut self.w.r)?;
+        let r = match &self.condensation {
+            Some((c, _)) => {
+                // The condensed unknowns stay zero in `q_full` here; their equilibrium values
+                // enter through the Schur correction (`condensed_residual`).
+                c.scatter(q, &mut self.q_full);
+                let r = sys.trial_residual(&self.q_full, lambda, &mut self.r_full)?;
+                c.condensed_residual(q, lambda, &self.r_full, r, &mut self.w.r)
+            }
+            None => sys.trial_residual(q, lambda, &mut self.w.r)?,
+        };
         if self.bridging && use_trial_q {
             // Pseudo-viscous force of the bridge: s (q − q_committed).
             for (((r, s), t), c) in self
@@ -758,9 +831,15 @@ impl QuasiStaticSolver {
         x_lambda: f64,
         y: &mut [f64],
     ) -> Result<(), QuasiStaticError> {
-        match self.options.linearization {
-            Linearization::Secant => self.op.apply(sys, &self.moduli, x, x_lambda, y)?,
-            Linearization::Tangent => self.op.apply_tangent(sys, &self.tangents, x, x_lambda, y)?,
+        let (op, moduli, tangents) = (&mut self.op, &self.moduli, &self.tangents);
+        let linearization = self.options.linearization;
+        let mut full = |x: &[f64], x_lambda: f64, y: &mut [f64]| match linearization {
+            Linearization::Secant => op.apply(sys, moduli, x, x_lambda, y),
+            Linearization::Tangent => op.apply_tangent(sys, tangents, x, x_lambda, y),
+        };
+        match self.condensation.as_mut() {
+            Some((c, _)) => c.condensed_product(x, x_lambda, y, full)?,
+            None => full(x, x_lambda, y)?,
         }
         if self.bridging {
             for ((y, s), x) in y.iter_mut().zip(&self.shift).zip(x) {
@@ -1066,7 +1145,7 @@ impl QuasiStaticSolver {
             let gauge_ok = (g - tau).abs() <= 1e-9 * tau.abs().max(1e-3);
             if rel <= self.options.tolerance && gauge_ok {
                 let cg = self.stats.cg_iterations - cg_before;
-                self.commit_step(sys, tau, lambda, reaction);
+                self.commit_step(sys, tau, lambda, reaction)?;
                 return Ok(Ok((it, cg, rel)));
             }
             if gauge_ok && rel < self.best_rel {
@@ -1094,7 +1173,7 @@ impl QuasiStaticSolver {
                 if gauge_ok && rel <= self.options.acceptance_tolerance {
                     let cg = self.stats.cg_iterations - cg_before;
                     self.stats.relaxed_steps += 1;
-                    self.commit_step(sys, tau, lambda, reaction);
+                    self.commit_step(sys, tau, lambda, reaction)?;
                     return Ok(Ok((it, cg, rel)));
                 }
                 break;
@@ -1122,7 +1201,13 @@ impl QuasiStaticSolver {
         norm / r_ref
     }
 
-    fn commit_step(&mut self, sys: &mut StructuralSystem, tau: f64, lambda: f64, reaction: f64) {
+    fn commit_step(
+        &mut self,
+        sys: &mut StructuralSystem,
+        tau: f64,
+        lambda: f64,
+        reaction: f64,
+    ) -> Result<(), QuasiStaticError> {
         if self.bridging {
             // Work of the pseudo-viscous force s Δq over Δq; the plain residual r − s Δq.
             let mut work = 0.0;
@@ -1134,6 +1219,12 @@ impl QuasiStaticSolver {
             }
             self.stats.bridge_work += work;
             self.bridge_plain_rel = self.relative(reaction);
+        }
+        if let Some((c, _)) = self.condensation.as_mut() {
+            // The system's state at the expanded unknowns (FE displacements, gauges, energies
+            // for the outputs); the LDPM trial state is the same bits as in the residual.
+            c.expand(&self.w.qt, lambda, &mut self.q_expanded);
+            sys.trial_residual(&self.q_expanded, lambda, &mut self.r_full)?;
         }
         sys.model.commit();
         for i in 0..self.q.len() {
@@ -1149,6 +1240,7 @@ impl QuasiStaticSolver {
         self.reaction_peak = self.reaction_peak.max(reaction.abs());
         self.reaction_sum += reaction.abs();
         self.reaction_count += 1;
+        Ok(())
     }
 
     /// Switches the bridge's pseudo-viscous term on with viscosity `mu` (× the elastic
@@ -1195,7 +1287,7 @@ impl QuasiStaticSolver {
                 self.relative(reaction)
             );
         }
-        self.commit_step(sys, tau, lambda, reaction);
+        self.commit_step(sys, tau, lambda, reaction)?;
         for k in 0..self.options.bridge_max_steps {
             self.set_bridge(Some(mu));
             let pseudo = self.attempt(sys, tau)?;

@@ -306,10 +306,18 @@ impl FeMesh {
             .with_min_len(MIN_CHUNK)
             .enumerate()
             .for_each(|(e, out)| {
+                let ue = self.element_displacements(e, u);
+                // An element at rest carries no force (exactly: the law is linear). Skipping
+                // it matters for a statically condensed end zone, whose interior is at rest in
+                // every stiffness product.
+                if ue.iter().all(|v| v.x == 0.0 && v.y == 0.0 && v.z == 0.0) {
+                    *out = [Vector3::zeros(); 4];
+                    return;
+                }
                 let t = &self.tets[e];
                 let c = self.lame[self.elements[e].material];
                 let s = t
-                    .strain(&self.element_displacements(e, u))
+                    .strain(&ue)
                     .hooke_lame(c.lambda * t.volume, c.two_mu * t.volume);
                 for (o, g) in out.iter_mut().zip(&t.gradients) {
                     *o = s.mul_vector(g);

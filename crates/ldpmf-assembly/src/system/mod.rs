@@ -27,6 +27,7 @@
 //! `u_x(right lip) − u_x(left lip)`; a gauge at a point that is not a node uses the rigid-body
 //! field of the nearest LDPM node ([`Gauge::ldpm_point`]).
 
+pub mod condensation;
 pub mod fixtures;
 pub mod map;
 pub mod operator;
@@ -41,6 +42,7 @@ use crate::kinematics::{NodeDofs, NodeLoad};
 use crate::model::dofs::Dof;
 use crate::model::{Model, ModelError};
 
+pub use condensation::StaticCondensation;
 pub use map::KinematicMap;
 pub use operator::{StiffnessOperator, StiffnessPattern, SystemModuli};
 pub use tangent::{FacetTangent, trial_tangents_into};
@@ -280,6 +282,12 @@ pub enum SystemError {
     /// A meso-structure could not be generated (fixtures).
     #[error("meso-structure: {0}")]
     Geometry(Box<ldpmf_geometry::mesostructure::GeometryError>),
+    /// The static condensation of the FE end zones failed (a singular FE block).
+    #[error("static condensation of the FE end zones: {detail}")]
+    Condensation {
+        /// What failed.
+        detail: String,
+    },
     /// A vector has the wrong length.
     #[error("structural system: {what} has {got} entries, expected {expected}")]
     Length {

@@ -46,14 +46,16 @@ struct NodeGraph {
 
 impl NodeGraph {
     /// `pattern`: for each column j of the stiffness (one side or both), its row indices.
+    /// `full_unknown(j)`: the system's unknown that column j stands for (`n` columns).
     fn new<'a>(
         sys: &StructuralSystem,
+        n: usize,
+        full_unknown: impl Fn(usize) -> usize,
         columns: impl Iterator<Item = (usize, &'a [usize])>,
     ) -> Self {
-        let n = sys.n_unknowns();
         let lay = sys.layout();
         let mut keys: Vec<(SystemNode, usize)> = (0..n)
-            .map(|j| (lay.dof_at(sys.map.unknown_dof(j)).node, j))
+            .map(|j| (lay.dof_at(sys.map.unknown_dof(full_unknown(j))).node, j))
             .collect();
         keys.sort_unstable();
         let mut node_of = vec![0usize; n];
@@ -201,7 +203,22 @@ impl NestedDissection {
         sys: &StructuralSystem,
         columns: impl Iterator<Item = (usize, &'a [usize])>,
     ) -> Vec<usize> {
-        let graph = NodeGraph::new(sys, columns);
+        self.order_subset(sys, None, columns)
+    }
+
+    /// As [`Self::order`] for a stiffness in a subset of the unknowns (e.g. the retained ones
+    /// of a static condensation): column j stands for the system's unknown `subset[j]`
+    /// (`None`: all unknowns, column j = unknown j). The permutation is in column indices.
+    pub fn order_subset<'a>(
+        &self,
+        sys: &StructuralSystem,
+        subset: Option<&[usize]>,
+        columns: impl Iterator<Item = (usize, &'a [usize])>,
+    ) -> Vec<usize> {
+        let graph = match subset {
+            Some(s) => NodeGraph::new(sys, s.len(), |j| s[j], columns),
+            None => NodeGraph::new(sys, sys.n_unknowns(), |j| j, columns),
+        };
         let n_nodes = graph.unknowns.len();
         let mut dissection = Dissection {
             graph: &graph,

@@ -1711,11 +1711,12 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
             let st = &r.stats;
             let _ = writeln!(
                 s,
-                "## Solver (quasi-static, control {})\n\n| steps | cuts | corrections | residuals | \
-                 Krylov iterations | factorizations | factor entries | residual s | Krylov s | \
-                 factor s |\n|---|---|---|---|---|---|---|---|---|---|\n\
-                 | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
+                "## Solver (quasi-static, control {})\n\n| iterated unknowns | steps | cuts | \
+                 corrections | residuals | Krylov iterations | factorizations | factor entries | \
+                 residual s | Krylov s | factor s |\n|---|---|---|---|---|---|---|---|---|---|---|\n\
+                 | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
                 control.name(),
+                st.iterated_unknowns,
                 st.steps,
                 st.cuts,
                 st.iterations,

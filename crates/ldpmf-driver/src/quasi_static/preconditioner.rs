@@ -45,9 +45,12 @@ fn fail(e: &dyn std::fmt::Debug) -> QuasiStaticError {
 impl Preconditioner {
     /// Symbolic analysis of the lower triangle `k` of the stiffness of `sys` with `ordering`,
     /// then its numeric factor in `precision`.
+    /// `subset`: for a matrix in a subset of the unknowns (a static condensation's retained
+    /// ones), the system's unknown of every column.
     pub(super) fn new(
         sys: &StructuralSystem,
         k: &SparseColMat<usize, f64>,
+        subset: Option<&[usize]>,
         ordering: Ordering,
         precision: Precision,
     ) -> Result<Self, QuasiStaticError> {
@@ -64,7 +67,7 @@ impl Preconditioner {
                 ),
                 Ordering::NestedDissection => {
                     let columns = (0..n).map(|j| (j, pattern.row_idx_of_col_raw(j)));
-                    let fwd = NestedDissection::default().order(sys, columns);
+                    let fwd = NestedDissection::default().order_subset(sys, subset, columns);
                     let mut inv = vec![0usize; n];
                     for (new, &old) in fwd.iter().enumerate() {
                         inv[old] = new;

@@ -1,0 +1,748 @@
+//! Static condensation of the elastic FE end zones (issue #6): the unknowns that only linear
+//! elastic FE elements load are eliminated exactly, so that a solver iterates on the LDPM
+//! unknowns and the FE unknowns of the interface only.
+//!
+//! **Partition.** An unknown is *condensed* (set I) when its column of the kinematic map P
+//! touches FE DOFs and no LDPM DOF (so its residual is linear: r_I = K_II q_I + K_IB q_B +
+//! k_Iλ λ, with K = Pᵀ K_FE P and k_λ = Pᵀ K_FE g); every other unknown is *retained* (set B),
+//! as are unknowns the caller asks to keep (e.g. those of the control gauge). I splits into
+//! connected blocks (one per end zone on a beam); a block's *coupled* unknowns are the
+//! retained ones its stiffness touches (the FE masters of the tied LDPM nodes).
+//!
+//! **Elimination** (Guyan 1965, exact for linear elastic parts; e.g. Bathe, *Finite Element
+//! Procedures*, §8.2.4). Equilibrium of the interior, r_I = 0, gives
+//!
+//! ```text
+//! q_I = −K_II⁻¹ (K_IB q_B + k_Iλ λ)                                  (expand)
+//! ```
+//!
+//! and the retained equations become r_B(q_B, q_I(q_B, λ), λ) = 0, whose linearization is
+//!
+//! ```text
+//! A_BB − K_BI K_II⁻¹ K_IB   (coupled to λ: a_Bλ − K_BI K_II⁻¹ k_Iλ)
+//! ```
+//!
+//! with A the full linearization (any facet tangent: the FE part is constant). The Schur
+//! correction C = K_BI K_II⁻¹ K_IB is dense on each block's coupled unknowns and computed once
+//! (sparse Cholesky of K_II per block, faer, f64; multi-column solves). Per residual one solve
+//! per block ([`StaticCondensation::expand`]); per product one dense m × m product per block
+//! ([`StaticCondensation::subtract_schur`]); the preconditioner's matrix is the Schur
+//! complement of the full one ([`ReducedAssembly`]), exact because its FE part is K_FE.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::Perm;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, Mat, Par, Side};
+use rayon::prelude::*;
+
+use super::operator::{StiffnessOperator, StiffnessPattern};
+use super::ordering::NestedDissection;
+use super::{StructuralSystem, SystemError};
+use crate::model::stiffness::FacetModuli;
+
+/// Columns per multi-right-hand-side solve while forming the Schur correction.
+const SCHUR_CHUNK: usize = 64;
+
+/// Marks a condensed unknown in [`StaticCondensation::reduced_index`].
+const CONDENSED: usize = usize::MAX;
+
+/// One connected block of condensed unknowns.
+struct InteriorBlock {
+    /// Full indices of its unknowns (ascending).
+    interior: Vec<usize>,
+    /// Reduced indices of the retained unknowns it couples to (ascending).
+    coupled: Vec<usize>,
+    /// K_IB by coupled column: offsets, local interior rows, values (N/mm).
+    kib_offsets: Vec<usize>,
+    kib_rows: Vec<usize>,
+    kib_vals: Vec<f64>,
+    /// k_Iλ (local; N per unit λ), all zero when the load pattern does not reach the block.
+    k_lambda: Vec<f64>,
+    /// Cholesky factor of K_II.
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    /// C = K_BI K_II⁻¹ K_IB on the coupled unknowns, column-major m × m.
+    schur: Vec<f64>,
+    /// K_BI K_II⁻¹ k_Iλ on the coupled unknowns.
+    schur_lambda: Vec<f64>,
+    /// k_Iλᵀ K_II⁻¹ k_Iλ.
+    lambda_lambda: f64,
+    /// One-column solve buffer and scratch.
+    rhs: Mat<f64>,
+    scratch: MemBuffer,
+}
+
+/// The condensation of a structural system (module doc).
+pub struct StaticCondensation {
+    n_full: usize,
+    /// Reduced index → full index (ascending).
+    retained: Vec<usize>,
+    /// Full index → reduced index, or [`CONDENSED`].
+    reduced_of: Vec<usize>,
+    blocks: Vec<InteriorBlock>,
+    /// Full-length work vectors.
+    x_full: Vec<f64>,
+    y_full: Vec<f64>,
+}
+
+impl std::fmt::Debug for StaticCondensation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StaticCondensation")
+            .field("n_full", &self.n_full)
+            .field("n_retained", &self.retained.len())
+            .field("blocks", &self.blocks.len())
+            .finish()
+    }
+}
+
+fn factor_error(what: &str, e: &dyn std::fmt::Debug) -> SystemError {
+    SystemError::Condensation {
+        detail: format!("{what}: {e:?}"),
+    }
+}
+
+impl StaticCondensation {
+    /// The condensation of `sys`, keeping the unknowns `keep` (full indices) retained; `None`
+    /// when no unknown can be condensed (no FE end zones).
+    pub fn new(sys: &StructuralSystem, keep: &[usize]) -> Result<Option<Self>, SystemError> {
+        let n = sys.n_unknowns();
+        let lay = *sys.layout();
+        if lay.n_fe == 0 {
+            return Ok(None);
+        }
+        let (fe0, fe1) = (lay.fe_offset(), lay.governing_offset());
+        // 1. The partition.
+        let mut condensed = vec![false; n];
+        {
+            let mut touches_ldpm = vec![false; n];
+            let mut touches_fe = vec![false; n];
+            for i in 0..fe1 {
+                for (j, w) in sys.map.row(i) {
+                    if w == 0.0 {
+                        continue;
+                    }
+                    if i < fe0 {
+                        touches_ldpm[j] = true;
+                    } else {
+                        touches_fe[j] = true;
+                    }
+                }
+            }
+            for j in 0..n {
+                condensed[j] = touches_fe[j] && !touches_ldpm[j];
+            }
+            for &j in keep {
+                if j < n {
+                    condensed[j] = false;
+                }
+            }
+        }
+        if !condensed.iter().any(|&c| c) {
+            return Ok(None);
+        }
+        let mut reduced_of = vec![CONDENSED; n];
+        let mut retained = Vec::with_capacity(n);
+        for j in 0..n {
+            if !condensed[j] {
+                reduced_of[j] = retained.len();
+                retained.push(j);
+            }
+        }
+        // 2. The FE stiffness in q (the facets with zero moduli) and its coupling to λ.
+        let zero = vec![
+            FacetModuli {
+                normal: 0.0,
+                tangential: 0.0
+            };
+            sys.model.n_facets()
+        ];
+        let k = StiffnessPattern::new(sys).assemble(sys, &zero)?;
+        let mut k_lambda = vec![0.0; n];
+        StiffnessOperator::new(sys).apply(sys, &zero, &vec![0.0; n], 1.0, &mut k_lambda)?;
+        // 3. Connected blocks of the condensed unknowns (union–find over K_II's entries).
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        let kv = k.val();
+        let ks = k.symbolic();
+        for c in 0..n {
+            if !condensed[c] {
+                continue;
+            }
+            for (p, &r) in ks.row_idx_of_col_raw(c).iter().enumerate() {
+                let v = kv[ks.col_ptr()[c] + p];
+                if condensed[r] && v != 0.0 {
+                    let (a, b) = (root(&mut parent, r), root(&mut parent, c));
+                    if a != b {
+                        parent[a.max(b)] = a.min(b);
+                    }
+                }
+            }
+        }
+        let mut block_of_root: std::collections::BTreeMap<usize, usize> = Default::default();
+        let mut block_of = vec![usize::MAX; n];
+        let mut interiors: Vec<Vec<usize>> = Vec::new();
+        for j in 0..n {
+            if condensed[j] {
+                let r = root(&mut parent, j);
+                let b = *block_of_root.entry(r).or_insert_with(|| {
+                    interiors.push(Vec::new());
+                    interiors.len() - 1
+                });
+                block_of[j] = b;
+                interiors[b].push(j);
+            }
+        }
+        // 4. Per block: K_II (lower, local), K_IB (by coupled column), k_Iλ.
+        let nb = interiors.len();
+        let mut local = vec![usize::MAX; n];
+        for int in &interiors {
+            for (l, &j) in int.iter().enumerate() {
+                local[j] = l;
+            }
+        }
+        let mut kii: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); nb];
+        // (block, coupled reduced index, local interior row, value)
+        let mut kib: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); nb];
+        for c in 0..n {
+            for (p, &r) in ks.row_idx_of_col_raw(c).iter().enumerate() {
+                let v = kv[ks.col_ptr()[c] + p];
+                if v == 0.0 {
+                    continue;
+                }
+                match (condensed[r], condensed[c]) {
+                    (true, true) => {
+                        let b = block_of[c];
+                        let (lr, lc) = (local[r], local[c]);
+                        kii[b].push((lr.max(lc), lr.min(lc), v));
+                    }
+                    (true, false) => kib[block_of[r]].push((reduced_of[c], local[r], v)),
+                    (false, true) => kib[block_of[c]].push((reduced_of[r], local[c], v)),
+                    (false, false) => {}
+                }
+            }
+        }
+        let built: Vec<Result<InteriorBlock, SystemError>> = interiors
+            .into_par_iter()
+            .zip(kii.into_par_iter())
+            .zip(kib.into_par_iter())
+            .map(|((interior, kii), kib)| {
+                InteriorBlock::build(sys, interior, kii, kib, &k_lambda, &local)
+            })
+            .collect();
+        let blocks = built.into_iter().collect::<Result<Vec<_>, _>>()?;
+
+        Ok(Some(Self {
+            n_full: n,
+            retained,
+            reduced_of,
+            blocks,
+            x_full: vec![0.0; n],
+            y_full: vec![0.0; n],
+        }))
+    }
+
+    /// Number of retained (reduced) unknowns.
+    pub fn n_retained(&self) -> usize {
+        self.retained.len()
+    }
+
+    /// Number of unknowns of the full system.
+    pub fn n_full(&self) -> usize {
+        self.n_full
+    }
+
+    /// Reduced index → full index.
+    pub fn retained(&self) -> &[usize] {
+        &self.retained
+    }
+
+    /// Full index → reduced index (`None` for a condensed unknown).
+    pub fn reduced_index(&self, full: usize) -> Option<usize> {
+        self.reduced_of
+            .get(full)
+            .copied()
+            .filter(|&k| k != CONDENSED)
+    }
+
+    /// Sizes of the interior blocks and of their coupled sets: (condensed, coupled) per block.
+    pub fn block_sizes(&self) -> Vec<(usize, usize)> {
+        self.blocks
+            .iter()
+            .map(|b| (b.interior.len(), b.coupled.len()))
+            .collect()
+    }
+
+    /// Entries of the interior blocks' Cholesky factors.
+    pub fn factor_entries(&self) -> usize {
+        self.blocks.iter().map(|b| b.symbolic.len_val()).sum()
+    }
+
+    /// Full unknowns from the retained ones `q_r` and the load factor: the retained copied,
+    /// the condensed in equilibrium, q_I = −K_II⁻¹ (K_IB q_B + k_Iλ λ). One solve per block
+    /// (blocks in parallel, results written in block order: same bits for any thread count).
+    pub fn expand(&mut self, q_r: &[f64], lambda: f64, q_full: &mut [f64]) {
+        for (k, &j) in self.retained.iter().enumerate() {
+            q_full[j] = q_r[k];
+        }
+        self.blocks.par_iter_mut().for_each(|b| {
+            let n_i = b.interior.len();
+            for i in 0..n_i {
+                b.rhs[(i, 0)] = -b.k_lambda[i] * lambda;
+            }
+            for (c, &jc) in b.coupled.iter().enumerate() {
+                let x = q_r[jc];
+                if x != 0.0 {
+                    for e in b.kib_offsets[c]..b.kib_offsets[c + 1] {
+                        b.rhs[(b.kib_rows[e], 0)] -= b.kib_vals[e] * x;
+                    }
+                }
+            }
+            LltRef::new(&b.symbolic, &b.values).solve_in_place_with_conj(
+                Conj::No,
+                b.rhs.as_mut(),
+                Par::Seq,
+                MemStack::new(&mut b.scratch),
+            );
+        });
+        for b in &self.blocks {
+            for (i, &j) in b.interior.iter().enumerate() {
+                q_full[j] = b.rhs[(i, 0)];
+            }
+        }
+    }
+
+    /// Full unknowns with the retained ones `q_r` and the condensed ones zero (the condensed
+    /// entries of `q_full` are not written: keep them zero).
+    pub fn scatter(&self, q_r: &[f64], q_full: &mut [f64]) {
+        for (k, &j) in self.retained.iter().enumerate() {
+            q_full[j] = q_r[k];
+        }
+    }
+
+    /// The condensed residual and reaction from those of the full system evaluated at
+    /// (q_r, condensed 0, λ) ([`Self::scatter`]): the full residual is linear in the condensed
+    /// unknowns with the coefficients K_BI (retained rows) and k_Iλ (reaction), so at their
+    /// equilibrium values q_I = −K_II⁻¹ (K_IB q_B + k_Iλ λ)
+    ///
+    /// ```text
+    /// r̃_B = r_B(q_B, 0, λ) − C q_B − c_λ λ,     R̃ = R(q_B, 0, λ) − c_λᵀ q_B − k_Iλᵀ K_II⁻¹ k_Iλ λ
+    /// ```
+    ///
+    /// `r_full` → `r_r` (retained entries, corrected); returns R̃. No solve: the LDPM part
+    /// depends on retained unknowns only, so it is the same bits as at the expanded state.
+    pub fn condensed_residual(
+        &self,
+        q_r: &[f64],
+        lambda: f64,
+        r_full: &[f64],
+        reaction: f64,
+        r_r: &mut [f64],
+    ) -> f64 {
+        self.restrict(r_full, r_r);
+        self.subtract_schur(q_r, lambda, r_r);
+        let mut reaction = reaction;
+        for b in &self.blocks {
+            reaction -= b.lambda_lambda * lambda;
+            for (a, &ja) in b.coupled.iter().enumerate() {
+                reaction -= b.schur_lambda[a] * q_r[ja];
+            }
+        }
+        reaction
+    }
+
+    /// The retained entries of a full vector.
+    pub fn restrict(&self, full: &[f64], reduced: &mut [f64]) {
+        for (k, &j) in self.retained.iter().enumerate() {
+            reduced[k] = full[j];
+        }
+    }
+
+    /// y_r −= C x_r + c_λ x_λ on every block's coupled unknowns: with y_r the retained part
+    /// of the full product at (x_r, condensed 0, x_λ), the product of the condensed matrix.
+    pub fn subtract_schur(&self, x_r: &[f64], x_lambda: f64, y_r: &mut [f64]) {
+        for b in &self.blocks {
+            let m = b.coupled.len();
+            for (a, &ja) in b.coupled.iter().enumerate() {
+                let mut s = b.schur_lambda[a] * x_lambda;
+                // C is symmetric: row a = column a (contiguous).
+                let col = &b.schur[a * m..a * m + m];
+                for (cb, &jb) in col.iter().zip(&b.coupled) {
+                    s += cb * x_r[jb];
+                }
+                y_r[ja] -= s;
+            }
+        }
+    }
+
+    /// y_r = K̃ x_r + k̃_λ x_λ, the condensed product, from the full product `full(x, x_λ, y)`.
+    pub fn condensed_product<E>(
+        &mut self,
+        x_r: &[f64],
+        x_lambda: f64,
+        y_r: &mut [f64],
+        full: impl FnOnce(&[f64], f64, &mut [f64]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let mut x = std::mem::take(&mut self.x_full);
+        let mut y = std::mem::take(&mut self.y_full);
+        self.scatter(x_r, &mut x);
+        let out = full(&x, x_lambda, &mut y);
+        if out.is_ok() {
+            self.restrict(&y, y_r);
+            self.subtract_schur(x_r, x_lambda, y_r);
+        }
+        self.x_full = x;
+        self.y_full = y;
+        out
+    }
+
+    /// The pattern of the condensed matrix for full matrices on the pattern `full`.
+    pub fn reduced_assembly(&self, full: &SparseColMat<usize, f64>) -> ReducedAssembly {
+        let fs = full.symbolic();
+        let mut keys: Vec<u64> = Vec::new();
+        for c in 0..self.n_full {
+            let rc = self.reduced_of[c];
+            if rc == CONDENSED {
+                continue;
+            }
+            for &r in fs.row_idx_of_col_raw(c) {
+                let rr = self.reduced_of[r];
+                if rr != CONDENSED {
+                    keys.push(key(rr.max(rc), rr.min(rc)));
+                }
+            }
+        }
+        for b in &self.blocks {
+            for (ia, &a) in b.coupled.iter().enumerate() {
+                for &bb in &b.coupled[..=ia] {
+                    keys.push(key(a, bb));
+                }
+            }
+        }
+        let n = self.retained.len();
+        for j in 0..n {
+            keys.push(key(j, j));
+        }
+        keys.sort_unstable();
+        keys.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(keys.len());
+        for k in &keys {
+            col_ptr[(k >> 32) as usize + 1] += 1;
+            row_idx.push((k & 0xffff_ffff) as usize);
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let position = |r: usize, c: usize| -> usize {
+            let rows = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+            rows.binary_search(&r).map_or(CONDENSED, |k| col_ptr[c] + k)
+        };
+        let mut from_full = Vec::with_capacity(full.val().len());
+        for c in 0..self.n_full {
+            let rc = self.reduced_of[c];
+            for &r in fs.row_idx_of_col_raw(c) {
+                let rr = self.reduced_of[r];
+                from_full.push(if rc == CONDENSED || rr == CONDENSED {
+                    CONDENSED
+                } else {
+                    position(rr.max(rc), rr.min(rc))
+                });
+            }
+        }
+        let schur_positions = self
+            .blocks
+            .iter()
+            .map(|b| {
+                let m = b.coupled.len();
+                let mut v = Vec::with_capacity(m * (m + 1) / 2);
+                for (ib, &jb) in b.coupled.iter().enumerate() {
+                    for &ja in &b.coupled[ib..] {
+                        v.push(position(ja, jb));
+                    }
+                }
+                v
+            })
+            .collect();
+        let diagonal = (0..n).map(|j| position(j, j)).collect();
+        ReducedAssembly {
+            symbolic: SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx),
+            from_full,
+            schur_positions,
+            diagonal,
+        }
+    }
+
+    /// The condensed matrix (lower triangle) of a full matrix `full` (lower triangle, on the
+    /// pattern `assembly` was made for) whose condensed part is K_FE: the retained entries
+    /// minus the Schur corrections, plus `shift` on the diagonal.
+    pub fn reduce(
+        &self,
+        assembly: &ReducedAssembly,
+        full: &SparseColMat<usize, f64>,
+        shift: Option<&[f64]>,
+    ) -> Result<SparseColMat<usize, f64>, SystemError> {
+        if full.val().len() != assembly.from_full.len() {
+            return Err(SystemError::Length {
+                what: "full matrix for the condensation",
+                got: full.val().len(),
+                expected: assembly.from_full.len(),
+            });
+        }
+        let mut values = vec![0.0; assembly.symbolic.row_idx().len()];
+        for (v, &p) in full.val().iter().zip(&assembly.from_full) {
+            if p != CONDENSED {
+                values[p] += v;
+            }
+        }
+        for (b, positions) in self.blocks.iter().zip(&assembly.schur_positions) {
+            let m = b.coupled.len();
+            let mut k = 0;
+            for ib in 0..m {
+                for ia in ib..m {
+                    values[positions[k]] -= b.schur[ib * m + ia];
+                    k += 1;
+                }
+            }
+        }
+        if let Some(shift) = shift {
+            if shift.len() != self.retained.len() {
+                return Err(SystemError::Length {
+                    what: "diagonal shift of the condensed matrix",
+                    got: shift.len(),
+                    expected: self.retained.len(),
+                });
+            }
+            for (s, &p) in shift.iter().zip(&assembly.diagonal) {
+                values[p] += s;
+            }
+        }
+        Ok(SparseColMat::new(assembly.symbolic.clone(), values))
+    }
+}
+
+#[inline]
+fn key(row: usize, col: usize) -> u64 {
+    ((col as u64) << 32) | row as u64
+}
+
+/// The pattern of a condensed matrix and where the full matrix's entries go
+/// ([`StaticCondensation::reduced_assembly`]).
+#[derive(Debug, Clone)]
+pub struct ReducedAssembly {
+    symbolic: SymbolicSparseColMat<usize>,
+    /// Per full lower entry: its position in the condensed values, or [`CONDENSED`].
+    from_full: Vec<usize>,
+    /// Per block: positions of its Schur correction's lower triangle (column by column).
+    schur_positions: Vec<Vec<usize>>,
+    /// Positions of the diagonal.
+    diagonal: Vec<usize>,
+}
+
+impl ReducedAssembly {
+    /// The diagonal of a condensed matrix on this pattern.
+    pub fn diagonal(&self, k: &SparseColMat<usize, f64>) -> Vec<f64> {
+        self.diagonal.iter().map(|&p| k.val()[p]).collect()
+    }
+}
+
+impl InteriorBlock {
+    fn build(
+        sys: &StructuralSystem,
+        interior: Vec<usize>,
+        mut kii: Vec<(usize, usize, f64)>,
+        mut kib: Vec<(usize, usize, f64)>,
+        k_lambda_full: &[f64],
+        local: &[usize],
+    ) -> Result<Self, SystemError> {
+        let n_i = interior.len();
+        // K_II as a lower-triangular CSC (entries sorted by column, row; duplicates summed).
+        kii.sort_unstable_by_key(|e| (e.1, e.0));
+        let mut col_ptr = vec![0usize; n_i + 1];
+        let mut row_idx: Vec<usize> = Vec::with_capacity(kii.len());
+        let mut vals: Vec<f64> = Vec::with_capacity(kii.len());
+        let mut last: Option<(usize, usize)> = None;
+        for (r, c, v) in kii {
+            if last == Some((r, c)) {
+                if let Some(x) = vals.last_mut() {
+                    *x += v;
+                }
+                continue;
+            }
+            last = Some((r, c));
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+            vals.push(v);
+        }
+        for j in 0..n_i {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let pattern = SymbolicSparseColMat::new_checked(n_i, n_i, col_ptr, None, row_idx);
+        let k_ii = SparseColMat::new(pattern, vals);
+        // The smaller factor of AMD and nested dissection (on a 16 000-unknown end zone of
+        // the EN 14651 beam AMD gave 17.7 M entries).
+        let analyse = |ordering: SymmetricOrdering<'_, usize>| {
+            factorize_symbolic_cholesky(
+                k_ii.symbolic(),
+                Side::Lower,
+                ordering,
+                CholeskySymbolicParams::default(),
+            )
+            .map_err(|e| factor_error("symbolic analysis of an FE interior block", &e))
+        };
+        let amd = analyse(SymmetricOrdering::Amd)?;
+        let fwd = {
+            let ks = k_ii.symbolic();
+            let columns = (0..n_i).map(|j| (j, ks.row_idx_of_col_raw(j)));
+            NestedDissection::default().order_subset(sys, Some(&interior), columns)
+        };
+        let mut inv = vec![0usize; n_i];
+        for (new, &old) in fwd.iter().enumerate() {
+            inv[old] = new;
+        }
+        let perm = Perm::new_checked(fwd.into_boxed_slice(), inv.into_boxed_slice(), n_i);
+        let nd = analyse(SymmetricOrdering::Custom(perm.as_ref()))?;
+        let symbolic = if nd.len_val() < amd.len_val() {
+            nd
+        } else {
+            amd
+        };
+        let req = symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(SCHUR_CHUNK, Par::Seq));
+        let mut scratch =
+            MemBuffer::try_new(req).map_err(|e| factor_error("factor scratch", &e))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                k_ii.as_ref(),
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut scratch),
+                Default::default(),
+            )
+            .map_err(|e| {
+                factor_error(
+                    "Cholesky factor of an FE interior block (is the end zone held? an FE \
+                     block with no support or tie is singular)",
+                    &e,
+                )
+            })?;
+        // K_IB by coupled column.
+        kib.sort_unstable_by_key(|e| (e.0, e.1));
+        let mut coupled: Vec<usize> = Vec::new();
+        let mut kib_offsets = vec![0usize];
+        let mut kib_rows = Vec::with_capacity(kib.len());
+        let mut kib_vals: Vec<f64> = Vec::with_capacity(kib.len());
+        let mut last: Option<(usize, usize)> = None;
+        for (c, r, v) in kib {
+            if last == Some((c, r)) {
+                if let Some(x) = kib_vals.last_mut() {
+                    *x += v;
+                }
+                continue;
+            }
+            if coupled.last() != Some(&c) {
+                if !coupled.is_empty() {
+                    kib_offsets.push(kib_rows.len());
+                }
+                coupled.push(c);
+            }
+            last = Some((c, r));
+            kib_rows.push(r);
+            kib_vals.push(v);
+        }
+        kib_offsets.push(kib_rows.len());
+        if coupled.is_empty() {
+            kib_offsets = vec![0];
+        }
+        let k_lambda: Vec<f64> = interior.iter().map(|&j| k_lambda_full[j]).collect();
+        debug_assert!(interior.iter().enumerate().all(|(l, &j)| local[j] == l));
+        // C = K_BI K_II⁻¹ K_IB and K_BI K_II⁻¹ k_Iλ, SCHUR_CHUNK columns per solve.
+        let m = coupled.len();
+        let mut schur = vec![0.0; m * m];
+        let mut schur_lambda = vec![0.0; m];
+        let mut lambda_lambda = 0.0;
+        let llt = LltRef::new(&symbolic, &values);
+        let mut x = Mat::<f64>::zeros(n_i, SCHUR_CHUNK);
+        // Column index m stands for k_Iλ.
+        let mut start = 0;
+        while start <= m {
+            let end = (start + SCHUR_CHUNK).min(m + 1);
+            let w = end - start;
+            for k in 0..w {
+                let c = start + k;
+                for i in 0..n_i {
+                    x[(i, k)] = 0.0;
+                }
+                if c < m {
+                    for e in kib_offsets[c]..kib_offsets[c + 1] {
+                        x[(kib_rows[e], k)] = kib_vals[e];
+                    }
+                } else {
+                    for i in 0..n_i {
+                        x[(i, k)] = k_lambda[i];
+                    }
+                }
+            }
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                x.as_mut().subcols_mut(0, w),
+                Par::Seq,
+                MemStack::new(&mut scratch),
+            );
+            for k in 0..w {
+                let c = start + k;
+                for a in 0..m {
+                    let mut s = 0.0;
+                    for e in kib_offsets[a]..kib_offsets[a + 1] {
+                        s += kib_vals[e] * x[(kib_rows[e], k)];
+                    }
+                    if c < m {
+                        schur[c * m + a] = s;
+                    } else {
+                        schur_lambda[a] = s;
+                    }
+                }
+                if c == m {
+                    lambda_lambda = (0..n_i).map(|i| k_lambda[i] * x[(i, k)]).sum();
+                }
+            }
+            start = end;
+        }
+        // Symmetrize (the two triangles differ by round-off only).
+        for a in 0..m {
+            for b in 0..a {
+                let s = 0.5 * (schur[a * m + b] + schur[b * m + a]);
+                schur[a * m + b] = s;
+                schur[b * m + a] = s;
+            }
+        }
+        Ok(Self {
+            interior,
+            coupled,
+            kib_offsets,
+            kib_rows,
+            kib_vals,
+            k_lambda,
+            symbolic,
+            values,
+            schur,
+            schur_lambda,
+            lambda_lambda,
+            rhs: Mat::zeros(n_i, 1),
+            scratch,
+        })
+    }
+}
