@@ -4,13 +4,15 @@
 //! the condensed product, and determinism. On the shared hybrid LDPM + FE cube, and on a
 //! variant whose load pattern also drives the FE block (so that k_Iλ ≠ 0).
 
-use ldpmf_assembly::faer::sparse::SparseColMat;
+mod model_common;
+
 use ldpmf_assembly::model::dofs::Dof;
 use ldpmf_assembly::model::stiffness::FacetModuli;
 use ldpmf_assembly::system::{
     LoadedDof, StaticCondensation, StiffnessOperator, StiffnessPattern, StructuralSystem,
     SystemDof, SystemNode,
 };
+use model_common::{pseudo_random, rel_diff, sym_lower_product};
 
 /// The shared hybrid cube (`system::fixtures::hybrid_cube`): loaded through a plate on the LDPM.
 fn hybrid() -> StructuralSystem {
@@ -38,42 +40,16 @@ fn hybrid_fe_loaded() -> StructuralSystem {
     StructuralSystem::new(s.model.clone(), Some(ez), spec).unwrap()
 }
 
-fn pseudo_random(n: usize, seed: u64, scale: f64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            scale * (((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5)
-        })
+/// `n` pseudo-random numbers in [−scale/2, scale/2).
+fn random(n: usize, seed: u64, scale: f64) -> Vec<f64> {
+    pseudo_random(n, seed)
+        .into_iter()
+        .map(|v| scale * v)
         .collect()
 }
 
 fn norm(a: &[f64]) -> f64 {
     a.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
-fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
-    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
-    norm(&d) / norm(b)
-}
-
-/// y = K x from a lower triangle.
-fn sym_lower_product(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; x.len()];
-    let s = k.symbolic();
-    let (cp, ri, v) = (s.col_ptr(), s.row_idx(), k.val());
-    for c in 0..x.len() {
-        for e in cp[c]..cp[c + 1] {
-            let r = ri[e];
-            y[r] += v[e] * x[c];
-            if r != c {
-                y[c] += v[e] * x[r];
-            }
-        }
-    }
-    y
 }
 
 fn condensation(sys: &StructuralSystem) -> StaticCondensation {
@@ -148,7 +124,7 @@ fn guyan_without_end_zones_there_is_nothing_to_condense() {
 fn check_residual(mut sys: StructuralSystem, lambda: f64) {
     let mut c = condensation(&sys);
     let n = sys.n_unknowns();
-    let q_r = pseudo_random(c.n_retained(), 7, 2e-3);
+    let q_r = random(c.n_retained(), 7, 2e-3);
     let mut q_full = vec![0.0; n];
     c.expand(&q_r, lambda, &mut q_full);
     let mut r_full = vec![0.0; n];
@@ -210,7 +186,7 @@ fn check_product(sys: StructuralSystem) {
         })
         .collect();
     let mut op = StiffnessOperator::new(&sys);
-    let x_r = pseudo_random(c.n_retained(), 11, 1.0);
+    let x_r = random(c.n_retained(), 11, 1.0);
     let x_lambda = 0.7;
     let mut x_full = vec![0.0; n];
     c.expand(&x_r, x_lambda, &mut x_full);
@@ -234,7 +210,7 @@ fn check_product(sys: StructuralSystem) {
     // The assembled condensed matrix (x_λ = 0), with a diagonal shift.
     let k_full = StiffnessPattern::new(&sys).assemble(&sys, &moduli).unwrap();
     let ra = c.reduced_assembly(&k_full);
-    let shift = pseudo_random(c.n_retained(), 5, 100.0);
+    let shift = random(c.n_retained(), 5, 100.0);
     let k_r = c.reduce(&ra, &k_full, Some(&shift)).unwrap();
     let mut y0 = vec![0.0; c.n_retained()];
     c.condensed_product(&x_r, 0.0, &mut y0, |x, xl, y| {
@@ -270,7 +246,7 @@ fn guyan_expand_same_bits_with_one_and_two_threads() {
             .install(|| {
                 let sys = hybrid_fe_loaded();
                 let mut c = condensation(&sys);
-                let q_r = pseudo_random(c.n_retained(), 3, 1e-2);
+                let q_r = random(c.n_retained(), 3, 1e-2);
                 let mut q = vec![0.0; sys.n_unknowns()];
                 c.expand(&q_r, 0.01, &mut q);
                 q.iter().map(|v| v.to_bits()).collect::<Vec<_>>()

@@ -8,54 +8,14 @@ use ldpmf_assembly::constraint::DofSet;
 use ldpmf_assembly::model::dofs::Dof;
 use ldpmf_assembly::nalgebra::{Point3, Vector3};
 use ldpmf_assembly::system::{
-    FacetTangent, LoadedDof, StiffnessOperator, StiffnessPattern, StructuralSystem, SystemDof,
-    SystemError, SystemNode, SystemPlate, SystemSpec, trial_tangents_into,
+    BlockTangent, FacetTangent, LoadedDof, StiffnessOperator, StiffnessPattern, StructuralSystem,
+    SystemDof, SystemError, SystemNode, SystemPlate, SystemSpec, trial_tangents_into,
 };
-use model_common::{crosscode_params, model_of, prism};
+use model_common::{crosscode_params, model_of, prism, pseudo_random, rel_diff, sym_lower_product};
 
 /// The shared hybrid LDPM + FE cube with a loading plate (`system::fixtures`).
 fn hybrid() -> StructuralSystem {
     ldpmf_assembly::system::fixtures::hybrid_cube(3).unwrap()
-}
-
-fn pseudo_random(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        })
-        .collect()
-}
-
-/// y = K x from the assembled lower triangle.
-fn sym_lower_product(
-    k: &ldpmf_assembly::faer::sparse::SparseColMat<usize, f64>,
-    x: &[f64],
-) -> Vec<f64> {
-    let mut y = vec![0.0; x.len()];
-    let s = k.symbolic();
-    let cp = s.col_ptr();
-    let ri = s.row_idx();
-    let v = k.val();
-    for c in 0..x.len() {
-        for e in cp[c]..cp[c + 1] {
-            let r = ri[e];
-            y[r] += v[e] * x[c];
-            if r != c {
-                y[c] += v[e] * x[r];
-            }
-        }
-    }
-    y
-}
-
-fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-    let den: f64 = b.iter().map(|y| y * y).sum();
-    (num / den).sqrt()
 }
 
 #[test]
@@ -86,6 +46,68 @@ fn system_assembled_stiffness_equals_matrix_free_product() {
             "assembled vs matrix-free: relative difference {d:e}"
         );
     }
+}
+
+/// Non-symmetric pseudo-random facet tangents around the elastic moduli (MPa).
+fn random_tangents(n_facets: usize, seed: u64) -> Vec<FacetTangent> {
+    let r = pseudo_random(9 * n_facets, seed);
+    (0..n_facets)
+        .map(|f| {
+            let mut t = FacetTangent::diagonal(40_000.0, 10_000.0);
+            for a in 0..3 {
+                for b in 0..3 {
+                    t.stress_per_strain[(a, b)] += 20_000.0 * r[9 * f + 3 * a + b];
+                }
+            }
+            t
+        })
+        .collect()
+}
+
+#[test]
+fn system_block_tangent_product_equals_the_facet_product() {
+    let sys = hybrid();
+    let n = sys.n_unknowns();
+    let tangents = random_tangents(sys.model.n_facets(), 21);
+    let mut blocks = BlockTangent::new(&sys.model);
+    blocks.fill(&sys.model, &tangents);
+    assert!(blocks.n_blocks() > sys.model.n_nodes());
+    let mut op = StiffnessOperator::new(&sys);
+    for (seed, x_lambda) in [(1, 0.0), (2, 0.3)] {
+        let x = pseudo_random(n, seed);
+        let mut y_facets = vec![0.0; n];
+        op.apply_tangent(&sys, &tangents, &x, x_lambda, &mut y_facets)
+            .unwrap();
+        let mut y_blocks = vec![0.0; n];
+        op.apply_blocks(&sys, &blocks, &x, x_lambda, &mut y_blocks)
+            .unwrap();
+        let d = rel_diff(&y_blocks, &y_facets);
+        assert!(d < 1e-12, "block product vs facet product: {d:e}");
+    }
+    // Refilling with other tangents replaces (does not add to) the blocks.
+    let other = random_tangents(sys.model.n_facets(), 22);
+    blocks.fill(&sys.model, &other);
+    let x = pseudo_random(n, 3);
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    op.apply_tangent(&sys, &other, &x, 0.0, &mut a).unwrap();
+    op.apply_blocks(&sys, &blocks, &x, 0.0, &mut b).unwrap();
+    assert!(rel_diff(&b, &a) < 1e-12);
+    // Same bits with one and two threads.
+    let go = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut bt = BlockTangent::new(&sys.model);
+                bt.fill(&sys.model, &tangents);
+                let mut op = StiffnessOperator::new(&sys);
+                let mut y = vec![0.0; n];
+                op.apply_blocks(&sys, &bt, &x, 0.1, &mut y).unwrap();
+                y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            })
+    };
+    assert_eq!(go(1), go(2));
 }
 
 #[test]

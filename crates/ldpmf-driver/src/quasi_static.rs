@@ -70,7 +70,8 @@ use ldpmf_assembly::model::stiffness::FacetModuli;
 use ldpmf_assembly::system::condensation::ReducedAssembly;
 use ldpmf_assembly::system::operator::{StiffnessOperator, StiffnessPattern};
 use ldpmf_assembly::system::{
-    FacetTangent, StaticCondensation, StructuralSystem, SystemError, trial_tangents_into,
+    BlockTangent, FacetTangent, StaticCondensation, StructuralSystem, SystemError,
+    trial_tangents_into,
 };
 
 /// Options of the quasi-static solver (lengths mm).
@@ -163,6 +164,10 @@ pub struct QuasiStaticOptions {
     /// The iteration then runs on the LDPM unknowns and the FE interface only; the converged
     /// states are the same to the tolerance. `false`: iterate on every unknown.
     pub condense_end_zones: bool,
+    /// Newton: assemble the LDPM part of the tangent in 6×6 node blocks once per correction
+    /// for the Krylov products (`ldpmf_assembly::system::block_tangent`; default true) instead
+    /// of a pass over the facets per product. The same products to round-off.
+    pub block_tangent: bool,
 }
 
 /// Floating-point format of the preconditioner's factor.
@@ -232,6 +237,7 @@ impl Default for QuasiStaticOptions {
             ordering: Ordering::Auto,
             fiber_tangent: true,
             condense_end_zones: true,
+            block_tangent: true,
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
         }
@@ -522,6 +528,8 @@ pub struct QuasiStaticSolver {
     moduli: Vec<FacetModuli>,
     /// Algorithmic tangents of the last trial (Newton).
     tangents: Vec<FacetTangent>,
+    /// Their LDPM part in node blocks ([`QuasiStaticOptions::block_tangent`]).
+    blocks: Option<BlockTangent>,
     elastic: FacetModuli,
     /// Committed unknowns and load factor.
     q: Vec<f64>,
@@ -662,6 +670,8 @@ impl QuasiStaticSolver {
             ..Default::default()
         };
         let z = vec![0.0; n];
+        let blocks = (options.block_tangent && options.linearization == Linearization::Tangent)
+            .then(|| BlockTangent::new(&sys.model));
         Ok(Self {
             options,
             pattern,
@@ -671,6 +681,7 @@ impl QuasiStaticSolver {
             r_full: vec![0.0; n_full],
             factor,
             op: StiffnessOperator::new(sys),
+            blocks,
             tangents: vec![
                 FacetTangent::diagonal(elastic.normal, elastic.tangential);
                 sys.model.n_facets()
@@ -832,10 +843,11 @@ impl QuasiStaticSolver {
         y: &mut [f64],
     ) -> Result<(), QuasiStaticError> {
         let (op, moduli, tangents) = (&mut self.op, &self.moduli, &self.tangents);
-        let linearization = self.options.linearization;
-        let mut full = |x: &[f64], x_lambda: f64, y: &mut [f64]| match linearization {
-            Linearization::Secant => op.apply(sys, moduli, x, x_lambda, y),
-            Linearization::Tangent => op.apply_tangent(sys, tangents, x, x_lambda, y),
+        let (linearization, blocks) = (self.options.linearization, self.blocks.as_ref());
+        let mut full = |x: &[f64], x_lambda: f64, y: &mut [f64]| match (linearization, blocks) {
+            (Linearization::Secant, _) => op.apply(sys, moduli, x, x_lambda, y),
+            (Linearization::Tangent, Some(b)) => op.apply_blocks(sys, b, x, x_lambda, y),
+            (Linearization::Tangent, None) => op.apply_tangent(sys, tangents, x, x_lambda, y),
         };
         match self.condensation.as_mut() {
             Some((c, _)) => c.condensed_product(x, x_lambda, y, full)?,
@@ -1020,6 +1032,11 @@ impl QuasiStaticSolver {
                         *t = FacetTangent::diagonal(m.normal, m.tangential);
                     }
                 }
+            }
+            if let Some(b) = self.blocks.as_mut() {
+                let t0 = Instant::now();
+                b.fill(&sys.model, &self.tangents);
+                self.stats.product_s += t0.elapsed().as_secs_f64();
             }
         }
     }

@@ -39,7 +39,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use rayon::prelude::*;
 
-use super::operator::{StiffnessOperator, StiffnessPattern};
+use super::operator::{StiffnessOperator, StiffnessPattern, csc_pattern, entry_key};
 use super::ordering::NestedDissection;
 use super::{StructuralSystem, SystemError};
 use crate::model::stiffness::FacetModuli;
@@ -417,32 +417,22 @@ impl StaticCondensation {
             for &r in fs.row_idx_of_col_raw(c) {
                 let rr = self.reduced_of[r];
                 if rr != CONDENSED {
-                    keys.push(key(rr.max(rc), rr.min(rc)));
+                    keys.push(entry_key(rr.max(rc), rr.min(rc)));
                 }
             }
         }
         for b in &self.blocks {
             for (ia, &a) in b.coupled.iter().enumerate() {
                 for &bb in &b.coupled[..=ia] {
-                    keys.push(key(a, bb));
+                    keys.push(entry_key(a, bb));
                 }
             }
         }
         let n = self.retained.len();
         for j in 0..n {
-            keys.push(key(j, j));
+            keys.push(entry_key(j, j));
         }
-        keys.sort_unstable();
-        keys.dedup();
-        let mut col_ptr = vec![0usize; n + 1];
-        let mut row_idx = Vec::with_capacity(keys.len());
-        for k in &keys {
-            col_ptr[(k >> 32) as usize + 1] += 1;
-            row_idx.push((k & 0xffff_ffff) as usize);
-        }
-        for j in 0..n {
-            col_ptr[j + 1] += col_ptr[j];
-        }
+        let (col_ptr, row_idx) = csc_pattern(n, keys);
         let position = |r: usize, c: usize| -> usize {
             let rows = &row_idx[col_ptr[c]..col_ptr[c + 1]];
             rows.binary_search(&r).map_or(CONDENSED, |k| col_ptr[c] + k)
@@ -530,11 +520,6 @@ impl StaticCondensation {
     }
 }
 
-#[inline]
-fn key(row: usize, col: usize) -> u64 {
-    ((col as u64) << 32) | row as u64
-}
-
 /// The pattern of a condensed matrix and where the full matrix's entries go
 /// ([`StaticCondensation::reduced_assembly`]).
 #[derive(Debug, Clone)]
@@ -565,27 +550,12 @@ impl InteriorBlock {
         local: &[usize],
     ) -> Result<Self, SystemError> {
         let n_i = interior.len();
-        // K_II as a lower-triangular CSC (entries sorted by column, row; duplicates summed).
+        // K_II as a lower-triangular CSC. The assembled lower triangle holds every pair of
+        // unknowns once, so neither K_II's nor K_IB's list has duplicates.
         kii.sort_unstable_by_key(|e| (e.1, e.0));
-        let mut col_ptr = vec![0usize; n_i + 1];
-        let mut row_idx: Vec<usize> = Vec::with_capacity(kii.len());
-        let mut vals: Vec<f64> = Vec::with_capacity(kii.len());
-        let mut last: Option<(usize, usize)> = None;
-        for (r, c, v) in kii {
-            if last == Some((r, c)) {
-                if let Some(x) = vals.last_mut() {
-                    *x += v;
-                }
-                continue;
-            }
-            last = Some((r, c));
-            col_ptr[c + 1] += 1;
-            row_idx.push(r);
-            vals.push(v);
-        }
-        for j in 0..n_i {
-            col_ptr[j + 1] += col_ptr[j];
-        }
+        let (col_ptr, row_idx) =
+            csc_pattern(n_i, kii.iter().map(|e| entry_key(e.0, e.1)).collect());
+        let vals: Vec<f64> = kii.iter().map(|e| e.2).collect();
         let pattern = SymbolicSparseColMat::new_checked(n_i, n_i, col_ptr, None, row_idx);
         let k_ii = SparseColMat::new(pattern, vals);
         // The smaller factor of AMD and nested dissection (on a 16 000-unknown end zone of
@@ -643,30 +613,12 @@ impl InteriorBlock {
         kib.sort_unstable_by_key(|e| (e.0, e.1));
         let mut coupled: Vec<usize> = Vec::new();
         let mut kib_offsets = vec![0usize];
-        let mut kib_rows = Vec::with_capacity(kib.len());
-        let mut kib_vals: Vec<f64> = Vec::with_capacity(kib.len());
-        let mut last: Option<(usize, usize)> = None;
-        for (c, r, v) in kib {
-            if last == Some((c, r)) {
-                if let Some(x) = kib_vals.last_mut() {
-                    *x += v;
-                }
-                continue;
-            }
-            if coupled.last() != Some(&c) {
-                if !coupled.is_empty() {
-                    kib_offsets.push(kib_rows.len());
-                }
-                coupled.push(c);
-            }
-            last = Some((c, r));
-            kib_rows.push(r);
-            kib_vals.push(v);
+        for group in kib.chunk_by(|x, y| x.0 == y.0) {
+            coupled.push(group[0].0);
+            kib_offsets.push(kib_offsets[kib_offsets.len() - 1] + group.len());
         }
-        kib_offsets.push(kib_rows.len());
-        if coupled.is_empty() {
-            kib_offsets = vec![0];
-        }
+        let kib_rows: Vec<usize> = kib.iter().map(|e| e.1).collect();
+        let kib_vals: Vec<f64> = kib.iter().map(|e| e.2).collect();
         let k_lambda: Vec<f64> = interior.iter().map(|&j| k_lambda_full[j]).collect();
         debug_assert!(interior.iter().enumerate().all(|(l, &j)| local[j] == l));
         // C = K_BI K_II⁻¹ K_IB and K_BI K_II⁻¹ k_Iλ, SCHUR_CHUNK columns per solve.

@@ -27,6 +27,7 @@
 //! `u_x(right lip) − u_x(left lip)`; a gauge at a point that is not a node uses the rigid-body
 //! field of the nearest LDPM node ([`Gauge::ldpm_point`]).
 
+pub mod block_tangent;
 pub mod condensation;
 pub mod fixtures;
 pub mod map;
@@ -42,6 +43,7 @@ use crate::kinematics::{NodeDofs, NodeLoad};
 use crate::model::dofs::Dof;
 use crate::model::{Model, ModelError};
 
+pub use block_tangent::BlockTangent;
 pub use condensation::StaticCondensation;
 pub use map::KinematicMap;
 pub use operator::{StiffnessOperator, StiffnessPattern, SystemModuli};

@@ -15,6 +15,7 @@ use crate::kinematics::{FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal
 use crate::model::stiffness::FacetModuli;
 use ldpmf_constitutive::matrix::{FacetStrain, FacetStress};
 
+use super::block_tangent::BlockTangent;
 use super::tangent::FacetTangent;
 
 use super::{StructuralSystem, SystemError};
@@ -131,11 +132,37 @@ impl StiffnessOperator {
                 o[..3].copy_from_slice(acc.force.as_slice());
                 o[3..].copy_from_slice(acc.moment.as_slice());
             });
+        self.fe_and_transpose(sys, y)
+    }
+
+    /// As [`StiffnessOperator::apply_tangent`] with the LDPM part assembled in node blocks
+    /// (`blocks` filled from the same tangents: the same product to round-off, in about a
+    /// third of the time on the EN 14651 beam; docs/performance.md).
+    pub fn apply_blocks(
+        &mut self,
+        sys: &StructuralSystem,
+        blocks: &BlockTangent,
+        x: &[f64],
+        x_lambda: f64,
+        y: &mut [f64],
+    ) -> Result<(), SystemError> {
+        sys.map.apply(x, x_lambda, &mut self.z);
+        blocks.apply(&self.z, &mut self.fz);
+        self.fe_and_transpose(sys, y)
+    }
+
+    /// The FE end zones' forces K_FE u_FE of `self.z` into `self.fz`, zero on the governing
+    /// nodes, then y = Pᵀ fz.
+    fn fe_and_transpose(
+        &mut self,
+        sys: &StructuralSystem,
+        y: &mut [f64],
+    ) -> Result<(), SystemError> {
         let lay = sys.layout();
         if let (Some(ez), Some(ws)) = (&sys.end_zones, self.fe_workspace.as_mut()) {
             let off = lay.fe_offset();
             for (m, u) in self.u_fe.iter_mut().enumerate() {
-                let s = &z[off + 3 * m..off + 3 * m + 3];
+                let s = &self.z[off + 3 * m..off + 3 * m + 3];
                 *u = Vector3::new(s[0], s[1], s[2]);
             }
             ez.mesh.internal_forces(&self.u_fe, &mut self.f_fe, ws)?;
@@ -158,6 +185,29 @@ fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), Syst
         });
     }
     Ok(())
+}
+
+/// The key of entry (row, col) of a sparsity pattern: sorting keys sorts by column, then row.
+#[inline]
+pub(crate) fn entry_key(row: usize, col: usize) -> u64 {
+    ((col as u64) << 32) | row as u64
+}
+
+/// Column pointers and row indices (CSC, rows ascending, no duplicates) of an `n`-column pattern
+/// given by entry keys ([`entry_key`]) in any order.
+pub(crate) fn csc_pattern(n: usize, mut keys: Vec<u64>) -> (Vec<usize>, Vec<usize>) {
+    keys.sort_unstable();
+    keys.dedup();
+    let mut col_ptr = vec![0usize; n + 1];
+    let mut row_idx = Vec::with_capacity(keys.len());
+    for e in &keys {
+        col_ptr[(e >> 32) as usize + 1] += 1;
+        row_idx.push((e & 0xffff_ffff) as usize);
+    }
+    for k in 0..n {
+        col_ptr[k + 1] += col_ptr[k];
+    }
+    (col_ptr, row_idx)
 }
 
 /// Sparsity of the lower triangle of K_q (column-major, rows ascending), built once.
@@ -242,26 +292,16 @@ impl StiffnessPattern {
             for &p in unknowns(a) {
                 for &q in unknowns(b) {
                     let (r, c) = (p.max(q), p.min(q));
-                    entries.push(((c as u64) << 32) | r as u64);
+                    entries.push(entry_key(r as usize, c as usize));
                 }
             }
         }
         // Every unknown has its diagonal (governing DOFs included).
-        for j in 0..map.n_q as u64 {
-            entries.push((j << 32) | j);
+        for j in 0..map.n_q {
+            entries.push(entry_key(j, j));
         }
-        entries.sort_unstable();
-        entries.dedup();
         let n = map.n_q;
-        let mut col_ptr = vec![0usize; n + 1];
-        let mut row_idx = Vec::with_capacity(entries.len());
-        for e in &entries {
-            col_ptr[(e >> 32) as usize + 1] += 1;
-            row_idx.push((e & 0xffff_ffff) as usize);
-        }
-        for k in 0..n {
-            col_ptr[k + 1] += col_ptr[k];
-        }
+        let (col_ptr, row_idx) = csc_pattern(n, entries);
         Self {
             n,
             col_ptr,

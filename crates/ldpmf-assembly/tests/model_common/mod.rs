@@ -1,6 +1,7 @@
 //! Shared helpers of the model tests: a small generated prism (6–12 mm Fuller grading, the
 //! cross-code benchmark's), a deterministic displacement field, one tessellated tetrahedron
-//! and the paper's SF fiber law.
+//! and the paper's SF fiber law; pseudo-random vectors and the product of a stored lower
+//! triangle for the linear-algebra checks.
 #![allow(dead_code)]
 
 use ldpmf_assembly::kinematics::NodeDofs;
@@ -102,4 +103,44 @@ pub fn single_fiber_models(
     with.attach_fiber_crossings(&[crossing], sf_law())
         .expect("attach");
     (with, bare, crossing)
+}
+
+/// `n` pseudo-random numbers in [−0.5, 0.5) (a fixed LCG: the same on every machine).
+pub fn pseudo_random(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        })
+        .collect()
+}
+
+/// y = K x for a symmetric K stored as its lower triangle.
+pub fn sym_lower_product(
+    k: &ldpmf_assembly::faer::sparse::SparseColMat<usize, f64>,
+    x: &[f64],
+) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    let s = k.symbolic();
+    let (cp, ri, v) = (s.col_ptr(), s.row_idx(), k.val());
+    for c in 0..x.len() {
+        for e in cp[c]..cp[c + 1] {
+            let r = ri[e];
+            y[r] += v[e] * x[c];
+            if r != c {
+                y[c] += v[e] * x[r];
+            }
+        }
+    }
+    y
+}
+
+/// ‖a − b‖ / ‖b‖.
+pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let den: f64 = b.iter().map(|y| y * y).sum();
+    (num / den).sqrt()
 }

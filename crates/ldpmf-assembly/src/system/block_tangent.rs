@@ -1,0 +1,125 @@
+//! The LDPM part of the tangent stiffness assembled in 6×6 node blocks (issue #6), for fast
+//! repeated products: the Krylov solver applies the same tangent 10–20 times per correction,
+//! and a product through the facets (strain, D ε, nodal loads, node gather) reads about 450
+//! bytes per facet, against about 290 bytes per node-pair block (roughly one block per ten
+//! facets) here.
+//!
+//! Row block (n, m) of node n is
+//!
+//! ```text
+//! K_nm = Σ_f  A_f ℓ_f  B_{f,n}ᵀ D_f B_{f,m}        (formulation.md §2: t = D ε, ε = B u)
+//! ```
+//!
+//! over the facets f of node n, with m = n or the facet's other node, B_{f,n} the facet's 3×6
+//! strain block of node n ([`BMatrix`]) and D_f its 3×3 tangent (non-symmetric in general, so
+//! K_nm ≠ K_mnᵀ). Filling runs in parallel over the rows; each row sums its facets in the
+//! order of [`crate::model::NodeFacets`], so the blocks — and every product — are the same bits
+//! for any number of threads. Filling allocates nothing.
+
+use nalgebra::{Matrix6, Vector6};
+use rayon::prelude::*;
+
+use crate::kinematics::BMatrix;
+use crate::model::Model;
+
+use super::tangent::FacetTangent;
+
+/// Nodes per rayon task.
+const NODE_CHUNK: usize = 64;
+
+/// The blocks of one node's row.
+#[derive(Debug, Clone)]
+struct Row {
+    /// Column nodes, ascending (the node itself included).
+    cols: Vec<u32>,
+    blocks: Vec<Matrix6<f64>>,
+    /// Index in `cols` of the node itself.
+    diag: usize,
+    /// For each of the node's facets (order of `NodeFacets::of`): index in `cols` of the
+    /// facet's other node.
+    other: Vec<u32>,
+}
+
+/// The LDPM tangent in node blocks (module doc).
+#[derive(Debug, Clone)]
+pub struct BlockTangent {
+    rows: Vec<Row>,
+}
+
+impl BlockTangent {
+    /// The block structure of `model` (blocks zero).
+    pub fn new(model: &Model) -> Self {
+        let fa = &model.facets;
+        let rows = (0..model.n_nodes())
+            .map(|n| {
+                let entries = model.node_facets.of(n);
+                let other_node = |e: &crate::model::NodeFacetEntry| {
+                    let f = e.facet as usize;
+                    if e.is_j { fa.node_i[f] } else { fa.node_j[f] }
+                };
+                let mut cols: Vec<u32> = entries.iter().map(other_node).collect();
+                cols.push(n as u32);
+                cols.sort_unstable();
+                cols.dedup();
+                let find = |c: u32| cols.binary_search(&c).unwrap_or(0);
+                let other = entries.iter().map(|e| find(other_node(e)) as u32).collect();
+                Row {
+                    diag: find(n as u32),
+                    blocks: vec![Matrix6::zeros(); cols.len()],
+                    other,
+                    cols,
+                }
+            })
+            .collect();
+        Self { rows }
+    }
+
+    /// Number of stored 6×6 blocks.
+    pub fn n_blocks(&self) -> usize {
+        self.rows.iter().map(|r| r.cols.len()).sum()
+    }
+
+    /// Fills the blocks from the facet tangents `tangents` (one per facet of `model`, MPa).
+    pub fn fill(&mut self, model: &Model, tangents: &[FacetTangent]) {
+        let fa = &model.facets;
+        let nf = &model.node_facets;
+        self.rows
+            .par_iter_mut()
+            .with_min_len(NODE_CHUNK)
+            .enumerate()
+            .for_each(|(n, row)| {
+                row.blocks.iter_mut().for_each(|b| *b = Matrix6::zeros());
+                for (e, &other) in nf.of(n).iter().zip(&row.other) {
+                    let f = e.facet as usize;
+                    let b = BMatrix::new(&fa.geometry[f]);
+                    let (b_n, b_o) = if e.is_j {
+                        (b.node_j, b.node_i)
+                    } else {
+                        (b.node_i, b.node_j)
+                    };
+                    // A ℓ B_nᵀ D: 6×3.
+                    let bt_d = b_n.transpose() * tangents[f].stress_per_strain * fa.volume[f];
+                    row.blocks[row.diag] += bt_d * b_n;
+                    row.blocks[other as usize] += bt_d * b_o;
+                }
+            });
+    }
+
+    /// y = K z for the LDPM DOFs (6 per node, [u; θ]): `z` and `y` hold at least 6 × nodes
+    /// entries (only those are read and written).
+    pub fn apply(&self, z: &[f64], y: &mut [f64]) {
+        let n = self.rows.len();
+        y[..6 * n]
+            .par_chunks_mut(6)
+            .with_min_len(NODE_CHUNK)
+            .zip(self.rows.par_iter())
+            .for_each(|(out, row)| {
+                let mut acc = Vector6::zeros();
+                for (c, k) in row.cols.iter().zip(&row.blocks) {
+                    let o = 6 * *c as usize;
+                    acc += k * Vector6::from_column_slice(&z[o..o + 6]);
+                }
+                out.copy_from_slice(acc.as_slice());
+            });
+    }
+}
