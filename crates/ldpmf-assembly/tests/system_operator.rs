@@ -70,7 +70,7 @@ fn system_block_tangent_product_equals_the_facet_product() {
     let n = sys.n_unknowns();
     let tangents = random_tangents(sys.model.n_facets(), 21);
     let mut blocks = BlockTangent::new(&sys.model);
-    blocks.fill(&sys.model, &tangents);
+    blocks.fill(&sys.model, &tangents).unwrap();
     assert!(blocks.n_blocks() > sys.model.n_nodes());
     let mut op = StiffnessOperator::new(&sys);
     for (seed, x_lambda) in [(1, 0.0), (2, 0.3)] {
@@ -86,7 +86,7 @@ fn system_block_tangent_product_equals_the_facet_product() {
     }
     // Refilling with other tangents replaces (does not add to) the blocks.
     let other = random_tangents(sys.model.n_facets(), 22);
-    blocks.fill(&sys.model, &other);
+    blocks.fill(&sys.model, &other).unwrap();
     let x = pseudo_random(n, 3);
     let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
     op.apply_tangent(&sys, &other, &x, 0.0, &mut a).unwrap();
@@ -100,7 +100,7 @@ fn system_block_tangent_product_equals_the_facet_product() {
             .unwrap()
             .install(|| {
                 let mut bt = BlockTangent::new(&sys.model);
-                bt.fill(&sys.model, &tangents);
+                bt.fill(&sys.model, &tangents).unwrap();
                 let mut op = StiffnessOperator::new(&sys);
                 let mut y = vec![0.0; n];
                 op.apply_blocks(&sys, &bt, &x, 0.1, &mut y).unwrap();

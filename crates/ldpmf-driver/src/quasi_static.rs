@@ -56,6 +56,16 @@
 //! docs/design/quasi-static.md): it did not reach equilibrium in 44 pseudo steps (plain
 //! residual 0.16–1.0), so it stays off until it is shown to pass a snap-back.
 //!
+//! **Rescue** ([`QuasiStaticOptions::rescues`], default: the other factor precision, then the
+//! tangent predictor). Which post-peak steps converge depends on the iteration path (the law
+//! is non-smooth; docs/design/quasi-static.md, "Measured"): the same beam passed a stall with
+//! the f32 factor and not with the f64 one, or with one ordering and not another. So a step
+//! that fails at the minimum increment is not the end of the run: the solver changes the
+//! iteration path (next rescue of the list, on top of the earlier ones), resets the increment
+//! and retries from the same committed state; after [`RESCUE_SPAN_STEPS`] converged steps the
+//! user's options return. Counted in [`SolverStats::rescues`] and
+//! [`SolverStats::rescued_steps`]; the run stops only when the list is exhausted.
+//!
 //! **Determinism.** All sums run in a fixed order; faer's own parallelism is set to sequential
 //! for the factorization and solves, so that the results have the same bits for any number
 //! of rayon threads.
@@ -168,6 +178,28 @@ pub struct QuasiStaticOptions {
     /// for the Krylov products (`ldpmf_assembly::system::block_tangent`; default true) instead
     /// of a pass over the facets per product. The same products to round-off.
     pub block_tangent: bool,
+    /// What to change, in this order, when a step fails at the minimum increment, before the
+    /// run stops (module doc, "Rescue"): each rescue retries the step from the committed state
+    /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps. Empty:
+    /// stop at the first such failure.
+    pub rescues: Vec<Rescue>,
+}
+
+/// Converged steps a rescue holds before the user's options return.
+pub const RESCUE_SPAN_STEPS: usize = 5;
+
+/// A change of the iteration path for a step that failed at the minimum increment
+/// ([`QuasiStaticOptions::rescues`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Rescue {
+    /// Factorize the preconditioner in the other precision (f32 ↔ f64).
+    OtherPrecision,
+    /// Start the corrections from the committed state (a tangent predictor) instead of
+    /// extrapolating the last increment.
+    NoExtrapolation,
+    /// Give softening facets their secant moduli when the corrections stagnate
+    /// ([`QuasiStaticOptions::stagnation_fallback`]).
+    StagnationFallback,
 }
 
 /// Floating-point format of the preconditioner's factor.
@@ -238,6 +270,7 @@ impl Default for QuasiStaticOptions {
             fiber_tangent: true,
             condense_end_zones: true,
             block_tangent: true,
+            rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
         }
@@ -465,6 +498,10 @@ pub struct SolverStats {
     pub precondition_s: f64,
     /// Time in stiffness products (part of `cg_s`).
     pub product_s: f64,
+    /// Rescues used (module doc, "Rescue").
+    pub rescues: usize,
+    /// Of which the failed step then converged (the run went on).
+    pub rescued_steps: usize,
     /// Snap-backs passed by a bridge (module doc, "Bridge").
     pub bridges: usize,
     /// Pseudo steps of all bridges.
@@ -670,15 +707,17 @@ impl QuasiStaticSolver {
             ..Default::default()
         };
         let z = vec![0.0; n];
+        // Full-length buffers only when condensed.
+        let n_cond = if condensation.is_some() { n_full } else { 0 };
         let blocks = (options.block_tangent && options.linearization == Linearization::Tangent)
             .then(|| BlockTangent::new(&sys.model));
         Ok(Self {
             options,
             pattern,
             condensation,
-            q_full: vec![0.0; n_full],
-            q_expanded: vec![0.0; n_full],
-            r_full: vec![0.0; n_full],
+            q_full: vec![0.0; n_cond],
+            q_expanded: vec![0.0; n_cond],
+            r_full: vec![0.0; n_cond],
             factor,
             op: StiffnessOperator::new(sys),
             blocks,
@@ -743,7 +782,10 @@ impl QuasiStaticSolver {
         self.lambda
     }
 
-    /// Committed unknowns.
+    /// Committed unknowns of the iteration: all of the system's, or with the end zones
+    /// condensed ([`QuasiStaticOptions::condense_end_zones`]) the retained ones only (the full
+    /// field is in the system after every committed step: `StructuralSystem::
+    /// component_displacements`).
     pub fn unknowns(&self) -> &[f64] {
         &self.q
     }
@@ -1018,7 +1060,7 @@ impl QuasiStaticSolver {
 
     /// Iteration operator at the last trial: secant moduli (floored; also the preconditioner's
     /// matrix) and, for Newton, the algorithmic tangents.
-    fn linearize(&mut self, sys: &StructuralSystem) {
+    fn linearize(&mut self, sys: &StructuralSystem) -> Result<(), QuasiStaticError> {
         self.update_moduli(sys);
         if self.options.linearization == Linearization::Tangent {
             trial_tangents_into(&sys.model, self.options.fiber_tangent, &mut self.tangents);
@@ -1035,10 +1077,11 @@ impl QuasiStaticSolver {
             }
             if let Some(b) = self.blocks.as_mut() {
                 let t0 = Instant::now();
-                b.fill(&sys.model, &self.tangents);
+                b.fill(&sys.model, &self.tangents)?;
                 self.stats.product_s += t0.elapsed().as_secs_f64();
             }
         }
+        Ok(())
     }
 
     /// Tries to reach control value `tau` from the committed state. On success the state is
@@ -1075,7 +1118,7 @@ impl QuasiStaticSolver {
                 break;
             }
             self.stats.iterations += 1;
-            self.linearize(sys);
+            self.linearize(sys)?;
             if self.refactor_pending {
                 self.refactor(sys)?;
                 self.refactor_pending = false;
@@ -1225,6 +1268,16 @@ impl QuasiStaticSolver {
         lambda: f64,
         reaction: f64,
     ) -> Result<(), QuasiStaticError> {
+        if let Some((c, _)) = self.condensation.as_mut() {
+            // The system's state at the expanded unknowns (FE displacements, gauges, energies
+            // for the outputs); the LDPM trial state is the same bits as in the residual.
+            // First, so that an error leaves nothing half committed.
+            let t0 = Instant::now();
+            c.expand(&self.w.qt, lambda, &mut self.q_expanded);
+            sys.trial_residual(&self.q_expanded, lambda, &mut self.r_full)?;
+            self.stats.residuals += 1;
+            self.stats.residual_s += t0.elapsed().as_secs_f64();
+        }
         if self.bridging {
             // Work of the pseudo-viscous force s Δq over Δq; the plain residual r − s Δq.
             let mut work = 0.0;
@@ -1236,12 +1289,6 @@ impl QuasiStaticSolver {
             }
             self.stats.bridge_work += work;
             self.bridge_plain_rel = self.relative(reaction);
-        }
-        if let Some((c, _)) = self.condensation.as_mut() {
-            // The system's state at the expanded unknowns (FE displacements, gauges, energies
-            // for the outputs); the LDPM trial state is the same bits as in the residual.
-            c.expand(&self.w.qt, lambda, &mut self.q_expanded);
-            sys.trial_residual(&self.q_expanded, lambda, &mut self.r_full)?;
         }
         sys.model.commit();
         for i in 0..self.q.len() {
@@ -1261,7 +1308,9 @@ impl QuasiStaticSolver {
     }
 
     /// Switches the bridge's pseudo-viscous term on with viscosity `mu` (× the elastic
-    /// stiffness diagonal) or off; the preconditioner is refactored at the next correction.
+    /// stiffness diagonal; with the end zones condensed, the diagonal of the elastic Schur
+    /// complement on the retained unknowns) or off; the preconditioner is refactored at the
+    /// next correction.
     fn set_bridge(&mut self, mu: Option<f64>) {
         match mu {
             Some(mu) => {
@@ -1346,6 +1395,45 @@ impl QuasiStaticSolver {
         Ok(Err(last))
     }
 
+    /// Evaluates the system at the committed state (expanded when condensed), so that what the
+    /// caller reads after a failure (displacements, gauges, VTU) is the last converged state and
+    /// not the last trial; the facets' committed states are not changed.
+    fn show_committed(&mut self, sys: &mut StructuralSystem) -> Result<(), QuasiStaticError> {
+        match self.condensation.as_mut() {
+            Some((c, _)) => {
+                c.expand(&self.q, self.lambda, &mut self.q_expanded);
+                sys.trial_residual(&self.q_expanded, self.lambda, &mut self.r_full)?;
+            }
+            None => {
+                sys.trial_residual(&self.q, self.lambda, &mut self.w.r)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies rescue `r` (on top of the earlier ones of the same failure).
+    fn start_rescue(&mut self, r: Rescue) {
+        match r {
+            Rescue::OtherPrecision => {
+                let p = match self.factor.precision() {
+                    Precision::F32 => Precision::F64,
+                    Precision::F64 => Precision::F32,
+                };
+                self.factor.set_precision(p);
+            }
+            Rescue::NoExtrapolation => self.options.extrapolate_predictor = false,
+            Rescue::StagnationFallback => self.options.stagnation_fallback = true,
+        }
+    }
+
+    /// Back to the user's options `o` after a rescue's span.
+    fn end_rescues(&mut self, o: &QuasiStaticOptions) {
+        self.factor.set_precision(o.preconditioner_precision);
+        self.options.extrapolate_predictor = o.extrapolate_predictor;
+        self.options.stagnation_fallback = o.stagnation_fallback;
+        self.refactor_pending = true;
+    }
+
     fn note_accepted(&mut self, rel: f64) {
         self.stats.worst_accepted_residual = self.stats.worst_accepted_residual.max(rel);
     }
@@ -1362,6 +1450,11 @@ impl QuasiStaticSolver {
         let dir = o.target_mm.signum();
         let mut inc = o.initial_increment_mm;
         let mut consecutive_cuts = 0;
+        // The rescues of the current failure (index of the next one), the converged steps
+        // since the last rescue, and whether the step in progress is being rescued.
+        let mut next_rescue = 0;
+        let mut since_rescue = 0;
+        let mut rescuing = false;
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -1394,6 +1487,7 @@ impl QuasiStaticSolver {
                 outcome = self.bridge(sys, tau)?;
                 if let Err(rel) = outcome {
                     // The pseudo steps are committed: no going back to cut the step.
+                    self.show_committed(sys)?;
                     return Err(QuasiStaticError::BridgeFailed {
                         step: self.step + 1,
                         gauge_mm: tau,
@@ -1405,6 +1499,17 @@ impl QuasiStaticSolver {
             match outcome {
                 Ok((iters, cg, rel)) => {
                     consecutive_cuts = 0;
+                    if rescuing {
+                        rescuing = false;
+                        self.stats.rescued_steps += 1;
+                    }
+                    if next_rescue > 0 {
+                        since_rescue += 1;
+                        if since_rescue >= RESCUE_SPAN_STEPS {
+                            self.end_rescues(&o);
+                            next_rescue = 0;
+                        }
+                    }
                     self.note_accepted(rel);
                     self.step += 1;
                     self.stats.steps += 1;
@@ -1438,7 +1543,25 @@ impl QuasiStaticSolver {
                 Err(rel) => {
                     self.stats.cuts += 1;
                     consecutive_cuts += 1;
+                    if step_inc <= o.min_increment_mm * (1.0 + 1e-12)
+                        && let Some(&r) = o.rescues.get(next_rescue)
+                    {
+                        // Another iteration path from the same committed state (module doc).
+                        next_rescue += 1;
+                        since_rescue = 0;
+                        rescuing = true;
+                        self.start_rescue(r);
+                        self.stats.rescues += 1;
+                        if o.trace {
+                            eprintln!("  rescue {next_rescue} at {:.6}: {r:?}", self.tau);
+                        }
+                        inc = o.initial_increment_mm;
+                        consecutive_cuts = 0;
+                        self.refactor_pending = true;
+                        continue;
+                    }
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12) {
+                        self.show_committed(sys)?;
                         return Err(QuasiStaticError::NoConvergence {
                             step: self.step + 1,
                             gauge_mm: self.tau,

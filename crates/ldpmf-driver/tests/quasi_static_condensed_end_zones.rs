@@ -42,6 +42,10 @@ fn hybrid_beam() -> BeamSystem {
 }
 
 fn run(condense: bool) -> (Vec<StepRecord>, SolverStats, usize) {
+    run_to(condense, 0.04)
+}
+
+fn run_to(condense: bool, target_mm: f64) -> (Vec<StepRecord>, SolverStats, usize) {
     let mut b = hybrid_beam();
     let opts = QuasiStaticOptions {
         control_gauge: b.cmod,
@@ -57,7 +61,7 @@ fn run(condense: bool) -> (Vec<StepRecord>, SolverStats, usize) {
         acceptance_tolerance: 1e-4,
         condense_end_zones: condense,
         preconditioner_precision: ldpmf_driver::quasi_static::Precision::F64,
-        target_mm: 0.04,
+        target_mm,
         ..Default::default()
     };
     let mut solver = QuasiStaticSolver::new(&b.system, opts).unwrap();
@@ -123,4 +127,29 @@ fn quasi_static_condensed_end_zones_match_the_full_system_through_the_peak() {
     }
     let last = cond.last().unwrap();
     assert!((last.gauges[cmod] - 0.04).abs() < 1e-12);
+}
+
+#[test]
+fn quasi_static_condensed_end_zones_same_bits_with_one_and_two_threads() {
+    // Two end-zone blocks, solved in parallel in `expand` and formed in parallel at set-up.
+    let go = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let (recs, stats, _) = run_to(true, 0.008);
+                assert!(stats.steps >= 4);
+                recs.iter()
+                    .map(|r| {
+                        (
+                            r.reaction_n.to_bits(),
+                            r.elastic_energy.to_bits(),
+                            r.gauges.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            })
+    };
+    assert_eq!(go(1), go(2));
 }

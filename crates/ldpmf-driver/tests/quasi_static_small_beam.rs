@@ -6,7 +6,7 @@ use std::path::Path;
 
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_driver::quasi_static::{
-    QuasiStaticError, QuasiStaticOptions, QuasiStaticSolver, StepRecord,
+    QuasiStaticError, QuasiStaticOptions, QuasiStaticSolver, Rescue, StepRecord,
 };
 use ldpmf_driver::scenario::Scenario;
 use ldpmf_driver::setup::{BeamSystem, BeamTest, build_beam, elastic_response};
@@ -309,4 +309,37 @@ fn quasi_static_small_fiber_beam_to_cmod_0_2_with_the_fiber_tangent() {
     assert!(csv.starts_with("at_mm,control_mm,step,band,"), "{csv}");
     assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn quasi_static_rescues_are_tried_before_the_run_stops() {
+    // A tolerance no step can meet: every attempt fails, so the run must use each rescue of
+    // the list once (each resets the increment and retries from the committed state) and
+    // then stop with NoConvergence, the committed state kept.
+    let attempt = |rescues: Vec<Rescue>| {
+        let mut b = beam();
+        let o = QuasiStaticOptions {
+            tolerance: 1e-15,
+            acceptance_tolerance: 1e-15,
+            max_iterations: 2,
+            initial_increment_mm: 0.001,
+            min_increment_mm: 0.0005,
+            rescues,
+            ..options(&b, 0.01)
+        };
+        let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
+        let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
+        assert!(
+            matches!(err, QuasiStaticError::NoConvergence { .. }),
+            "{err}"
+        );
+        assert_eq!(solver.control_value(), 0.0, "the committed state is kept");
+        solver.stats()
+    };
+    let none = attempt(Vec::new());
+    assert_eq!((none.rescues, none.cuts), (0, 2));
+    let two = attempt(vec![Rescue::OtherPrecision, Rescue::NoExtrapolation]);
+    assert_eq!(two.rescues, 2);
+    assert_eq!(two.rescued_steps, 0);
+    assert_eq!(two.cuts, 6, "two cuts per try: 0.001 and 0.0005 mm");
 }

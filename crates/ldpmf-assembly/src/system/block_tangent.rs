@@ -22,6 +22,7 @@ use rayon::prelude::*;
 use crate::kinematics::BMatrix;
 use crate::model::Model;
 
+use super::SystemError;
 use super::tangent::FacetTangent;
 
 /// Nodes per rayon task.
@@ -79,8 +80,21 @@ impl BlockTangent {
         self.rows.iter().map(|r| r.cols.len()).sum()
     }
 
-    /// Fills the blocks from the facet tangents `tangents` (one per facet of `model`, MPa).
-    pub fn fill(&mut self, model: &Model, tangents: &[FacetTangent]) {
+    /// Number of nodes (rows).
+    pub fn n_nodes(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Fills the blocks from the facet tangents `tangents` (one per facet of `model`, MPa);
+    /// `model` must be the one the structure was made for.
+    pub fn fill(&mut self, model: &Model, tangents: &[FacetTangent]) -> Result<(), SystemError> {
+        if tangents.len() != model.n_facets() || self.rows.len() != model.n_nodes() {
+            return Err(SystemError::Length {
+                what: "facet tangents / nodes of the block tangent",
+                got: tangents.len(),
+                expected: model.n_facets(),
+            });
+        }
         let fa = &model.facets;
         let nf = &model.node_facets;
         self.rows
@@ -103,6 +117,7 @@ impl BlockTangent {
                     row.blocks[other as usize] += bt_d * b_o;
                 }
             });
+        Ok(())
     }
 
     /// y = K z for the LDPM DOFs (6 per node, [u; θ]): `z` and `y` hold at least 6 × nodes

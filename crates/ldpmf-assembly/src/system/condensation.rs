@@ -9,8 +9,8 @@
 //! connected blocks (one per end zone on a beam); a block's *coupled* unknowns are the
 //! retained ones its stiffness touches (the FE masters of the tied LDPM nodes).
 //!
-//! **Elimination** (Guyan 1965, exact for linear elastic parts; e.g. Bathe, *Finite Element
-//! Procedures*, §8.2.4). Equilibrium of the interior, r_I = 0, gives
+//! **Elimination** (R. J. Guyan, "Reduction of stiffness and mass matrices", AIAA J. 3(2), 380,
+//! 1965: exact for the stiffness of linear elastic parts). Equilibrium of the interior, r_I = 0, gives
 //!
 //! ```text
 //! q_I = −K_II⁻¹ (K_IB q_B + k_Iλ λ)                                  (expand)
@@ -24,10 +24,16 @@
 //!
 //! with A the full linearization (any facet tangent: the FE part is constant). The Schur
 //! correction C = K_BI K_II⁻¹ K_IB is dense on each block's coupled unknowns and computed once
-//! (sparse Cholesky of K_II per block, faer, f64; multi-column solves). Per residual one solve
-//! per block ([`StaticCondensation::expand`]); per product one dense m × m product per block
-//! ([`StaticCondensation::subtract_schur`]); the preconditioner's matrix is the Schur
-//! complement of the full one ([`ReducedAssembly`]), exact because its FE part is K_FE.
+//! (sparse Cholesky of K_II per block, faer, f64; multi-column solves). A residual needs no solve:
+//! the full residual at the condensed unknowns' zero plus the Schur correction
+//! ([`StaticCondensation::condensed_residual`]); a product is the full product at zero condensed
+//! entries plus one dense m × m product per block ([`StaticCondensation::subtract_schur`]); the
+//! condensed unknowns are solved for only to show a committed state
+//! ([`StaticCondensation::expand`], one solve per block); the preconditioner's matrix is the
+//! Schur complement of the full one ([`ReducedAssembly`]), exact because its FE part is K_FE.
+//!
+//! Units follow the unknowns: mm and rad for q, N and N mm for residuals, N/mm, N and N mm
+//! for the stiffness entries (rotations appear where a plate's governing node is condensed).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::Perm;
@@ -56,11 +62,11 @@ struct InteriorBlock {
     interior: Vec<usize>,
     /// Reduced indices of the retained unknowns it couples to (ascending).
     coupled: Vec<usize>,
-    /// K_IB by coupled column: offsets, local interior rows, values (N/mm).
+    /// K_IB by coupled column: offsets, local interior rows, values (units of the stiffness).
     kib_offsets: Vec<usize>,
     kib_rows: Vec<usize>,
     kib_vals: Vec<f64>,
-    /// k_Iλ (local; N per unit λ), all zero when the load pattern does not reach the block.
+    /// k_Iλ (local; force per unit λ), all zero when the load pattern does not reach the block.
     k_lambda: Vec<f64>,
     /// Cholesky factor of K_II.
     symbolic: SymbolicCholesky<usize>,
@@ -291,6 +297,8 @@ impl StaticCondensation {
     /// the condensed in equilibrium, q_I = −K_II⁻¹ (K_IB q_B + k_Iλ λ). One solve per block
     /// (blocks in parallel, results written in block order: same bits for any thread count).
     pub fn expand(&mut self, q_r: &[f64], lambda: f64, q_full: &mut [f64]) {
+        debug_assert_eq!(q_r.len(), self.retained.len(), "retained unknowns");
+        debug_assert_eq!(q_full.len(), self.n_full, "full unknowns");
         for (k, &j) in self.retained.iter().enumerate() {
             q_full[j] = q_r[k];
         }
@@ -324,6 +332,8 @@ impl StaticCondensation {
     /// Full unknowns with the retained ones `q_r` and the condensed ones zero (the condensed
     /// entries of `q_full` are not written: keep them zero).
     pub fn scatter(&self, q_r: &[f64], q_full: &mut [f64]) {
+        debug_assert_eq!(q_r.len(), self.retained.len(), "retained unknowns");
+        debug_assert_eq!(q_full.len(), self.n_full, "full unknowns");
         for (k, &j) in self.retained.iter().enumerate() {
             q_full[j] = q_r[k];
         }
@@ -362,6 +372,8 @@ impl StaticCondensation {
 
     /// The retained entries of a full vector.
     pub fn restrict(&self, full: &[f64], reduced: &mut [f64]) {
+        debug_assert_eq!(full.len(), self.n_full, "full vector");
+        debug_assert_eq!(reduced.len(), self.retained.len(), "retained vector");
         for (k, &j) in self.retained.iter().enumerate() {
             reduced[k] = full[j];
         }
@@ -370,6 +382,8 @@ impl StaticCondensation {
     /// y_r −= C x_r + c_λ x_λ on every block's coupled unknowns: with y_r the retained part
     /// of the full product at (x_r, condensed 0, x_λ), the product of the condensed matrix.
     pub fn subtract_schur(&self, x_r: &[f64], x_lambda: f64, y_r: &mut [f64]) {
+        debug_assert_eq!(x_r.len(), self.retained.len(), "retained unknowns");
+        debug_assert_eq!(y_r.len(), self.retained.len(), "retained vector");
         for b in &self.blocks {
             let m = b.coupled.len();
             for (a, &ja) in b.coupled.iter().enumerate() {

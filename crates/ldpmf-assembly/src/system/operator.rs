@@ -146,6 +146,7 @@ impl StiffnessOperator {
         x_lambda: f64,
         y: &mut [f64],
     ) -> Result<(), SystemError> {
+        check_len("block tangent nodes", blocks.n_nodes(), sys.model.n_nodes())?;
         sys.map.apply(x, x_lambda, &mut self.z);
         blocks.apply(&self.z, &mut self.fz);
         self.fe_and_transpose(sys, y)

@@ -1728,6 +1728,13 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 st.cg_s,
                 st.factor_s
             );
+            let _ = writeln!(
+                s,
+                "Steps accepted relaxed (residual between tolerance and acceptance): {} (worst \
+                 {:.2e}); rescues (another iteration path after a failure at the minimum \
+                 increment): {}, of which the step then converged: {}.\n",
+                st.relaxed_steps, st.worst_accepted_residual, st.rescues, st.rescued_steps
+            );
         }
         Some(x) => explicit_summary(&mut s, x, control),
     }

@@ -115,6 +115,16 @@ impl Preconditioner {
         Ok(this)
     }
 
+    /// The arithmetic of the next factorizations (the current factor is kept until then).
+    pub(super) fn set_precision(&mut self, precision: Precision) {
+        self.precision = precision;
+    }
+
+    /// The arithmetic of the next factorizations.
+    pub(super) fn precision(&self) -> Precision {
+        self.precision
+    }
+
     /// Entries of L (the factor's size; docs/performance.md).
     pub(super) fn factor_entries(&self) -> usize {
         self.symbolic.len_val()
