@@ -413,7 +413,7 @@ fn report(
         s,
         "# EN 14651 beams: the paper's campaign (Jin et al. 2016, §3–5)\n\n\
          Written by `cargo xtask bench-beams{}` (docs/design/bench-paper.md). {} seeds per mix \
-         ({}…{}), {} thread(s) per run, machine load average {} at the start. Every number \
+         ({}…{}), {} thread(s) per run, machine load average {} at the start (of this report; with `--replot` the runs are older). Every number \
          below is computed from the run folders under `{}`; the paper's values are its Tables \
          5–7 as transcribed in formulation.md §6.\n",
         if a.quick { " --quick" } else { "" },
@@ -752,7 +752,10 @@ fn report(
     let _ = writeln!(
         s,
         "## Wall times\n\n{}",
-        rep::wall_time_table(all_runs, t_bench.elapsed().as_secs_f64())
+        rep::wall_time_table(
+            all_runs,
+            (!a.replot).then(|| t_bench.elapsed().as_secs_f64())
+        )
     );
     s
 }

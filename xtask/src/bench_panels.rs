@@ -506,7 +506,10 @@ fn report(
     let _ = writeln!(
         s,
         "\n## Wall times\n\n{}",
-        rep::wall_time_table(all_runs, t_bench.elapsed().as_secs_f64())
+        rep::wall_time_table(
+            all_runs,
+            (!a.replot).then(|| t_bench.elapsed().as_secs_f64())
+        )
     );
     s
 }

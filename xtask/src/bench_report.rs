@@ -535,8 +535,9 @@ pub fn ensemble_figure(
     }
 }
 
-/// Markdown table of the wall times of every run, and the total.
-pub fn wall_time_table(runs: &[RunRecord], bench_wall_s: f64) -> String {
+/// Markdown table of the wall times of every run, and the total; `bench_wall_s`: the whole
+/// bench's wall time, `None` for a `--replot` (the runs were read back, not timed again).
+pub fn wall_time_table(runs: &[RunRecord], bench_wall_s: Option<f64>) -> String {
     let mut s = String::from(
         "| mix | seed | reached mm | target mm | steps | wall s | status |\n|---|---|---|---|---|---|---|\n",
     );
@@ -560,12 +561,19 @@ pub fn wall_time_table(runs: &[RunRecord], bench_wall_s: f64) -> String {
                 .map_or_else(|| "ok".to_string(), |e| format!("stopped: {}", one_line(e)))
         );
     }
+    let whole = match bench_wall_s {
+        Some(w) => format!(
+            "whole bench (runs, calibration, post-processing, report): **{w:.1} s** ({:.1} min)",
+            w / 60.0
+        ),
+        None => "report rebuilt with `--replot` from the runs' folders (the wall times are \
+                 those the runs recorded; runs made with `--jobs N` overlap in time)"
+            .to_string(),
+    };
     let _ = writeln!(
         s,
-        "\nSum of the run wall times: **{total:.1} s** ({:.1} min); whole bench (runs, \
-         calibration, post-processing, report): **{bench_wall_s:.1} s** ({:.1} min).",
-        total / 60.0,
-        bench_wall_s / 60.0
+        "\nSum of the run wall times: **{total:.1} s** ({:.1} min); {whole}.",
+        total / 60.0
     );
     s
 }
