@@ -8,6 +8,7 @@ mod model_common;
 
 use ldpmf_assembly::model::dofs::Dof;
 use ldpmf_assembly::model::stiffness::FacetModuli;
+use ldpmf_assembly::system::fixtures::one_and_two_threads;
 use ldpmf_assembly::system::{
     LoadedDof, StaticCondensation, StiffnessOperator, StiffnessPattern, StructuralSystem,
     SystemDof, SystemNode,
@@ -238,19 +239,14 @@ fn guyan_condensed_product_with_the_load_pattern_on_the_fe_block() {
 
 #[test]
 fn guyan_expand_same_bits_with_one_and_two_threads() {
-    let go = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let sys = hybrid_fe_loaded();
-                let mut c = condensation(&sys);
-                let q_r = random(c.n_retained(), 3, 1e-2);
-                let mut q = vec![0.0; sys.n_unknowns()];
-                c.expand(&q_r, 0.01, &mut q);
-                q.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-            })
-    };
-    assert_eq!(go(1), go(2));
+    let (one, two) = one_and_two_threads(|| {
+        let sys = hybrid_fe_loaded();
+        let mut c = condensation(&sys);
+        let q_r = random(c.n_retained(), 3, 1e-2);
+        let mut q = vec![0.0; sys.n_unknowns()];
+        c.expand(&q_r, 0.01, &mut q);
+        q.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    })
+    .unwrap();
+    assert_eq!(one, two);
 }

@@ -7,6 +7,7 @@ mod model_common;
 use ldpmf_assembly::constraint::DofSet;
 use ldpmf_assembly::model::dofs::Dof;
 use ldpmf_assembly::nalgebra::{Point3, Vector3};
+use ldpmf_assembly::system::fixtures::one_and_two_threads;
 use ldpmf_assembly::system::{
     BlockTangent, FacetTangent, LoadedDof, StiffnessOperator, StiffnessPattern, StructuralSystem,
     SystemDof, SystemError, SystemNode, SystemPlate, SystemSpec, trial_tangents_into,
@@ -93,21 +94,16 @@ fn system_block_tangent_product_equals_the_facet_product() {
     op.apply_blocks(&sys, &blocks, &x, 0.0, &mut b).unwrap();
     assert!(rel_diff(&b, &a) < 1e-12);
     // Same bits with one and two threads.
-    let go = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut bt = BlockTangent::new(&sys.model);
-                bt.fill(&sys.model, &tangents).unwrap();
-                let mut op = StiffnessOperator::new(&sys);
-                let mut y = vec![0.0; n];
-                op.apply_blocks(&sys, &bt, &x, 0.1, &mut y).unwrap();
-                y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-            })
-    };
-    assert_eq!(go(1), go(2));
+    let (one, two) = one_and_two_threads(|| {
+        let mut bt = BlockTangent::new(&sys.model);
+        bt.fill(&sys.model, &tangents).unwrap();
+        let mut op = StiffnessOperator::new(&sys);
+        let mut y = vec![0.0; n];
+        op.apply_blocks(&sys, &bt, &x, 0.1, &mut y).unwrap();
+        y.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    })
+    .unwrap();
+    assert_eq!(one, two);
 }
 
 #[test]

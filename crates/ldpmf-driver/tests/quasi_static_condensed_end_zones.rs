@@ -9,6 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
+use ldpmf_assembly::system::fixtures::one_and_two_threads;
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_driver::quasi_static::{QuasiStaticOptions, QuasiStaticSolver, SolverStats, StepRecord};
 use ldpmf_driver::scenario::Scenario;
@@ -132,24 +133,19 @@ fn quasi_static_condensed_end_zones_match_the_full_system_through_the_peak() {
 #[test]
 fn quasi_static_condensed_end_zones_same_bits_with_one_and_two_threads() {
     // Two end-zone blocks, solved in parallel in `expand` and formed in parallel at set-up.
-    let go = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let (recs, stats, _) = run_to(true, 0.008);
-                assert!(stats.steps >= 4);
-                recs.iter()
-                    .map(|r| {
-                        (
-                            r.reaction_n.to_bits(),
-                            r.elastic_energy.to_bits(),
-                            r.gauges.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),
-                        )
-                    })
-                    .collect::<Vec<_>>()
+    let (one, two) = one_and_two_threads(|| {
+        let (recs, stats, _) = run_to(true, 0.008);
+        assert!(stats.steps >= 4);
+        recs.iter()
+            .map(|r| {
+                (
+                    r.reaction_n.to_bits(),
+                    r.elastic_energy.to_bits(),
+                    r.gauges.iter().map(|g| g.to_bits()).collect::<Vec<_>>(),
+                )
             })
-    };
-    assert_eq!(go(1), go(2));
+            .collect::<Vec<_>>()
+    })
+    .unwrap();
+    assert_eq!(one, two);
 }

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use ldpmf_assembly::system::fixtures::one_and_two_threads;
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_driver::quasi_static::{
     QuasiStaticError, QuasiStaticOptions, QuasiStaticSolver, Rescue, StepRecord,
@@ -129,21 +130,16 @@ fn quasi_static_first_step_equals_the_linear_elastic_solution() {
 
 #[test]
 fn quasi_static_same_bits_with_one_and_two_threads() {
-    let go = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| {
-                let mut b = beam();
-                let o = options(&b, 0.02);
-                let (recs, _) = run(&mut b, o);
-                recs.iter()
-                    .map(|r| (r.reaction_n.to_bits(), r.lambda.to_bits()))
-                    .collect::<Vec<_>>()
-            })
-    };
-    assert_eq!(go(1), go(2));
+    let (one, two) = one_and_two_threads(|| {
+        let mut b = beam();
+        let o = options(&b, 0.02);
+        let (recs, _) = run(&mut b, o);
+        recs.iter()
+            .map(|r| (r.reaction_n.to_bits(), r.lambda.to_bits()))
+            .collect::<Vec<_>>()
+    })
+    .unwrap();
+    assert_eq!(one, two);
 }
 
 #[test]

@@ -170,3 +170,17 @@ pub fn hybrid_cube(seed: u64) -> Result<StructuralSystem, SystemError> {
     )?);
     StructuralSystem::new(model, Some(EndZones { mesh, ties }), spec)
 }
+
+/// Runs `f` in a rayon pool of one thread and in one of two (the determinism tests: results
+/// must be the same bits for any thread count).
+pub fn one_and_two_threads<T: Send>(
+    f: impl Fn() -> T + Sync,
+) -> Result<(T, T), rayon::ThreadPoolBuildError> {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map(|pool| pool.install(&f))
+    };
+    Ok((run(1)?, run(2)?))
+}
