@@ -4,7 +4,8 @@
 
 use ldpmf_driver::postprocess::PointMm;
 use ldpmf_driver::postprocess::fiber_bands::{
-    CrackLigament, FiberBandError, FiberCrackCrossing, FiberFate, count_fibers,
+    Band, CrackLigament, FiberBandError, FiberCrackCrossing, FiberFate, count_fibers, counts_of,
+    crack_fibers,
 };
 
 /// SF: 2 v_d = 0.094 mm for L_e = L_f / 2 (paper §4.3), so v_d = 0.047 mm.
@@ -70,6 +71,33 @@ fn jin2016_fiber_bands_count_once_per_fiber() {
     assert_eq!(
         (n.bottom.crossing, n.middle.crossing, n.top.crossing),
         (1, 1, 2)
+    );
+}
+
+#[test]
+fn jin2016_fiber_bands_rows_per_fiber_match_the_counts() {
+    use FiberFate::*;
+    let lig = CrackLigament::en14651_prism(275.0, 10.0);
+    // Given out of fiber order; fiber 9 crosses three times (two in the crack, the widest in
+    // the top third), fiber 2 once.
+    let c = [
+        crossing(9, 274.0, 50.0, 0.05, Bridging),
+        crossing(2, 280.0, 40.0, 0.5, Bridging),
+        crossing(9, 276.0, 130.0, 0.3, Bridging),
+        crossing(9, 300.0, 80.0, 2.0, Bridging), // outside the half-width
+        crossing(4, 275.0, 120.0, 0.05, Ruptured),
+    ];
+    let (rows, in_crack) = crack_fibers(&c, &lig).unwrap();
+    assert_eq!(in_crack, 4);
+    let fibers: Vec<usize> = rows.iter().map(|r| r.crossing.fiber).collect();
+    assert_eq!(fibers, [2, 4, 9], "rows in increasing fiber index");
+    assert_eq!(rows[2].band, Band::Top);
+    assert_eq!(rows[2].crossings_in_crack, 2);
+    assert_eq!(rows[2].crossing.opening_mm, 0.3);
+    assert!(rows[2].is_active() && rows[0].is_active() && !rows[1].is_active());
+    assert_eq!(
+        counts_of(&rows, c.len(), in_crack),
+        count_fibers(&c, &lig).unwrap()
     );
 }
 

@@ -167,6 +167,7 @@ fn run_command_solver_stop_writes_up_to_last_converged_step() {
     if o.status.success() {
         // The solver learnt to run fibers through: then the fiber outputs must be complete.
         assert!(out.join("fibers_bands.csv").exists());
+        assert_crack_rows_match_bands(&out);
         return;
     }
     assert!(stderr.contains("no convergence"), "{stderr}");
@@ -188,5 +189,26 @@ fn run_command_solver_stop_writes_up_to_last_converged_step() {
         bands.starts_with("band,crossing,active,ruptured,pulled_out\n"),
         "{bands}"
     );
+    assert_crack_rows_match_bands(&out);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `fibers_crack.csv` has one row per fiber of the `total` line of `fibers_bands.csv`.
+fn assert_crack_rows_match_bands(out: &std::path::Path) {
+    let bands = std::fs::read_to_string(out.join("fibers_bands.csv")).unwrap();
+    let total: usize = bands
+        .lines()
+        .find_map(|l| l.strip_prefix("total,"))
+        .and_then(|r| r.split(',').next())
+        .and_then(|n| n.parse().ok())
+        .expect("a total line in fibers_bands.csv");
+    let rows = std::fs::read_to_string(out.join("fibers_crack.csv")).unwrap();
+    let mut lines = rows.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("fiber,band,from_crack_plane_mm,")
+    );
+    assert_eq!(lines.count(), total, "{rows}");
 }

@@ -47,7 +47,8 @@ use crate::plot::{Chart, Series, write_png, write_svg};
 use crate::postprocess::astm_c1550::{self, AstmC1550Result};
 use crate::postprocess::en14651::{self, En14651Result};
 use crate::postprocess::fiber_bands::{
-    CrackLigament, FiberBandCounts, FiberCrackCrossing, FiberFate, count_fibers,
+    CrackFiber, CrackLigament, FiberBandCounts, FiberCrackCrossing, FiberFate, count_fibers,
+    counts_of, crack_fibers,
 };
 use crate::postprocess::fpz::{
     FacetDissipation, FpzFacet, FpzOptions, FpzSummary, HeightBanding, LoadingRate, analyse,
@@ -297,6 +298,9 @@ pub struct RunReport {
     pub astm_c1550: Option<AstmC1550Result>,
     /// Beams with fibers: fibers bridging the crack at the last converged step.
     pub fiber_bands: Option<FiberBandCounts>,
+    /// Beams with fibers: the fibers counted in `fiber_bands`, one row each
+    /// (`fibers_crack.csv`), in increasing fiber index.
+    pub crack_fibers: Vec<CrackFiber>,
     /// Beams with fibers: fibers bridging the crack at the asked control values that the run
     /// reached (`outputs.fibers_at_mm`).
     pub fiber_bands_at: Vec<FiberBandsRow>,
@@ -1161,15 +1165,15 @@ fn run_in_pool(
         return Err(e);
     }
     let mut notes = std::mem::take(&mut outs.notes);
-    let fiber_bands = match (&ligament, fiber_crossings(sys)) {
-        (Some(lig), Some(crossings)) => match count_fibers(&crossings, lig) {
-            Ok(c) => Some(c),
+    let (fiber_bands, crack_fibers) = match (&ligament, fiber_crossings(sys)) {
+        (Some(lig), Some(crossings)) => match crack_fibers(&crossings, lig) {
+            Ok((fibers, in_crack)) => (Some(counts_of(&fibers, crossings.len(), in_crack)), fibers),
             Err(e) => {
                 notes.push(format!("fibers bridging the crack: {e}"));
-                None
+                (None, Vec::new())
             }
         },
-        _ => None,
+        _ => (None, Vec::new()),
     };
     let curve = std::mem::take(&mut outs.curve);
     let abscissa = if kind == TestKind::Beam {
@@ -1186,6 +1190,7 @@ fn run_in_pool(
         en14651: None,
         astm_c1550: None,
         fiber_bands,
+        crack_fibers,
         fiber_bands_at: std::mem::take(&mut outs.fiber_bands_at),
         fpz: std::mem::take(&mut outs.fpz),
         stats,
@@ -1276,6 +1281,13 @@ fn run_in_pool(
     }
     if let Some(c) = &report.fiber_bands {
         write_text(&out_dir.join("fibers_bands.csv"), &fiber_bands_csv(c))?;
+        let crack_axis = ligament.map(|l| (l.crack_axis, l.crack_position_mm, l.vertical_axis));
+        if let Some(axes) = crack_axis {
+            write_text(
+                &out_dir.join("fibers_crack.csv"),
+                &crack_fibers_csv(&report.crack_fibers, axes),
+            )?;
+        }
     }
     if kind == TestKind::Beam {
         write_text(&out_dir.join("fpz.csv"), &fpz_csv(&report.fpz))?;
@@ -1560,6 +1572,36 @@ pub fn fiber_bands_csv(c: &FiberBandCounts) -> String {
     let mut s = String::from("band,crossing,active,ruptured,pulled_out\n");
     for (name, [n, a, r, p]) in band_lines(c) {
         let _ = writeln!(s, "{name},{n},{a},{r},{p}");
+    }
+    s
+}
+
+/// `fibers_crack.csv`: one row per fiber counted in `fibers_bands.csv` (its widest crossing):
+/// fiber index, band, distance of the crossing from the crack plane along the crack axis (mm,
+/// signed), height along the vertical axis (mm), opening |w| (mm), v_d (mm), active, fate,
+/// and how many of the fiber's crossings belong to the crack.
+pub fn crack_fibers_csv(
+    fibers: &[CrackFiber],
+    (crack_axis, x_c, vertical): (Axis, f64, Axis),
+) -> String {
+    let mut s = String::from(
+        "fiber,band,from_crack_plane_mm,height_mm,opening_mm,debond_slip_mm,active,fate,crossings_in_crack\n",
+    );
+    for f in fibers {
+        let c = &f.crossing;
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{:?},{}",
+            c.fiber,
+            f.band.name(),
+            c.point.along(crack_axis) - x_c,
+            c.point.along(vertical),
+            c.opening_mm,
+            c.debond_slip_mm,
+            u8::from(f.is_active()),
+            c.fate,
+            f.crossings_in_crack
+        );
     }
     s
 }

@@ -187,14 +187,57 @@ fn check(lig: &CrackLigament) -> Result<(), FiberBandError> {
     Ok(())
 }
 
-/// Counts the fibers bridging the crack per band (module doc for every rule).
-pub fn count_fibers(
+/// A third of the ligament (paper Fig. 3(b)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Band {
+    /// Bottom third (next to the notch).
+    Bottom,
+    /// Middle third.
+    Middle,
+    /// Top third.
+    Top,
+}
+
+impl Band {
+    /// Lower-case name, as in the CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Band::Bottom => "bottom",
+            Band::Middle => "middle",
+            Band::Top => "top",
+        }
+    }
+}
+
+/// One fiber of the crack: its representative crossing (the widest) and its band.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CrackFiber {
+    /// The representative crossing.
+    pub crossing: FiberCrackCrossing,
+    /// Its band.
+    pub band: Band,
+    /// How many of this fiber's crossings belong to the crack.
+    pub crossings_in_crack: usize,
+}
+
+impl CrackFiber {
+    /// Active (module doc): still bridging and opening > 2 v_d.
+    pub fn is_active(&self) -> bool {
+        self.crossing.fate == FiberFate::Bridging
+            && self.crossing.opening_mm > 2.0 * self.crossing.debond_slip_mm
+    }
+}
+
+/// The fibers of the crack, one per fiber, in increasing fiber index (module doc for every
+/// rule), and the number of crossings that belong to the crack.
+pub fn crack_fibers(
     crossings: &[FiberCrackCrossing],
     ligament: &CrackLigament,
-) -> Result<FiberBandCounts, FiberBandError> {
+) -> Result<(Vec<CrackFiber>, usize), FiberBandError> {
     check(ligament)?;
-    let mut representative: HashMap<usize, &FiberCrackCrossing> = HashMap::new();
+    let mut representative: HashMap<usize, CrackFiber> = HashMap::new();
     let mut crossings_in_crack = 0;
+    let span = ligament.top_mm - ligament.notch_tip_mm;
     for (index, c) in crossings.iter().enumerate() {
         let bad = |field, value, fix| FiberBandError::Crossing {
             index,
@@ -232,36 +275,66 @@ pub fn count_fibers(
             continue;
         }
         crossings_in_crack += 1;
+        let s = (h - ligament.notch_tip_mm) / span;
+        let band = if s < 1.0 / 3.0 {
+            Band::Bottom
+        } else if s < 2.0 / 3.0 {
+            Band::Middle
+        } else {
+            Band::Top
+        };
         representative
             .entry(c.fiber)
             .and_modify(|r| {
-                if c.opening_mm > r.opening_mm {
-                    *r = c;
+                r.crossings_in_crack += 1;
+                if c.opening_mm > r.crossing.opening_mm {
+                    r.crossing = *c;
+                    r.band = band;
                 }
             })
-            .or_insert(c);
+            .or_insert(CrackFiber {
+                crossing: *c,
+                band,
+                crossings_in_crack: 1,
+            });
     }
+    let mut fibers: Vec<CrackFiber> = representative.into_values().collect();
+    fibers.sort_by_key(|f| f.crossing.fiber);
+    Ok((fibers, crossings_in_crack))
+}
+
+/// Counts the fibers bridging the crack per band (module doc for every rule).
+pub fn count_fibers(
+    crossings: &[FiberCrackCrossing],
+    ligament: &CrackLigament,
+) -> Result<FiberBandCounts, FiberBandError> {
+    let (fibers, crossings_in_crack) = crack_fibers(crossings, ligament)?;
+    Ok(counts_of(&fibers, crossings.len(), crossings_in_crack))
+}
+
+/// The counts per band of the fibers of [`crack_fibers`].
+pub fn counts_of(
+    fibers: &[CrackFiber],
+    crossings_given: usize,
+    crossings_in_crack: usize,
+) -> FiberBandCounts {
     let mut out = FiberBandCounts {
         bottom: BandCount::default(),
         middle: BandCount::default(),
         top: BandCount::default(),
-        crossings_given: crossings.len(),
+        crossings_given,
         crossings_in_crack,
     };
-    let span = ligament.top_mm - ligament.notch_tip_mm;
-    for c in representative.values() {
-        let s = (c.point.along(ligament.vertical_axis) - ligament.notch_tip_mm) / span;
-        let band = if s < 1.0 / 3.0 {
-            &mut out.bottom
-        } else if s < 2.0 / 3.0 {
-            &mut out.middle
-        } else {
-            &mut out.top
+    for f in fibers {
+        let band = match f.band {
+            Band::Bottom => &mut out.bottom,
+            Band::Middle => &mut out.middle,
+            Band::Top => &mut out.top,
         };
         band.crossing += 1;
-        match c.fate {
+        match f.crossing.fate {
             FiberFate::Bridging => {
-                if c.opening_mm > 2.0 * c.debond_slip_mm {
+                if f.is_active() {
                     band.active += 1;
                 }
             }
@@ -269,5 +342,5 @@ pub fn count_fibers(
             FiberFate::PulledOut => band.pulled_out += 1,
         }
     }
-    Ok(out)
+    out
 }
