@@ -386,6 +386,65 @@ pub fn run(args: Args) -> XResult {
     Ok(())
 }
 
+/// Fibers expected to cross a flat ligament section of an EN 14651 prism for straight fibers
+/// of uniform position and isotropic orientation: N = V_f A / (2 A_f), the orientation factor
+/// 1/2 of 3-D random fibers (Krenchel 1975; Soroushian & Lee 1990), A the ligament area
+/// width × (height − notch depth), A_f = π d_f² / 4. No wall effect, flat crack. `None`
+/// for plain concrete or a specimen that is not a notched prism.
+pub fn planar_isotropic_count(s: &Scenario) -> Option<f64> {
+    let f = s.fibers.as_ref()?;
+    let ldpmf_geometry::specimen::SpecimenShape::NotchedPrism(p) = &s.specimen else {
+        return None;
+    };
+    let area_mm2 = p.width_mm * (p.height_mm - p.notch_depth_mm);
+    let fiber_mm2 = std::f64::consts::PI * f.diameter * f.diameter / 4.0;
+    Some(f.volume_fraction * area_mm2 / (2.0 * fiber_mm2))
+}
+
+/// The counts of every fiber mix (ours, Tables 5 and 6) over the planar isotropic estimate
+/// ([`planar_isotropic_count`]): what the numbers say beyond ours / Table 6.
+fn stereology_section(beams: &[(Mix, Vec<BeamRun>)]) -> String {
+    let mut s = String::from(
+        "### The counts over random-fiber stereology\n\n\
+         N_iso = V_f A / (2 A_f): the fibers a flat ligament section of area A crosses \
+         (A = width × (height − notch depth), 150 × 125 mm² here) when fibers are straight, uniformly placed and isotropic (orientation factor \
+         1/2). Walls and a rough crack raise the count above N_iso; the ratio should not \
+         depend on the dosage or the fiber type when fibers are placed at random.\n\n\
+         | mix | V_f | d_f mm | N_iso | ours / N_iso | Table 6 / N_iso | Table 5 / N_iso |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    let dir = rep::workspace_root().join("data/scenarios");
+    for (mix, runs) in beams {
+        let Some(t) = mix.table else { continue };
+        let Ok(sc) = Scenario::from_file(&dir.join(mix.scenario)) else {
+            continue;
+        };
+        let (Some(n_iso), Some(f)) = (planar_isotropic_count(&sc), sc.fibers.as_ref()) else {
+            continue;
+        };
+        let ours: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| r.bands)
+            .map(|b| b.crossing.iter().sum())
+            .collect();
+        let ours = stats("total", &ours).map(|x| x.mean / n_iso);
+        let t6: f64 = (0..3).map(|b| mean_u32(TABLE6[t].band(b))).sum();
+        let t5: f64 = (0..3).map(|b| mean_u32(TABLE5[t].band(b))).sum();
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} % | {} | {n_iso:.1} | {} | {:.3} | {:.3} |",
+            mix.paper,
+            100.0 * f.volume_fraction,
+            f.diameter,
+            fmt_ratio(ours),
+            t6 / n_iso,
+            t5 / n_iso
+        );
+    }
+    s.push('\n');
+    s
+}
+
 /// The mean load of `runs` at CMOD `at` (runs that reached it) and how many reached it.
 fn mean_load_at(runs: &[BeamRun], at: f64) -> (Option<f64>, usize) {
     let v: Vec<f64> = runs.iter().filter_map(|r| r.run.load_at(at)).collect();
@@ -589,6 +648,7 @@ fn report(
     }
     let _ = rep::write_file(&dir.join("beams-counts.csv"), &count_csv);
     let _ = writeln!(s, "\nData: `beams-counts.csv`.\n");
+    s.push_str(&stereology_section(beams));
     // SF-35 / SF-20.
     let _ = writeln!(s, "## SF-35 / SF-20 at CMOD {RATIO_CMOD_MM} mm\n");
     let find = |k: &str| beams.iter().find(|(m, _)| m.key == k).map(|(_, r)| r);
@@ -874,6 +934,17 @@ fn fig6(beams: &[(Mix, Vec<BeamRun>)], dir: &Path) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn planar_isotropic_count_of_the_paper_mixes() {
+        let dir = rep::workspace_root().join("data/scenarios");
+        let n = |f: &str| planar_isotropic_count(&Scenario::from_file(&dir.join(f)).unwrap());
+        // V_f A / (2 A_f), A = 150 x 125 mm^2: SF-20 0.0026 * 18750 / (2 * 0.785398) = 31.03;
+        // MS2-5 0.0037 * 18750 / (2 * 0.541061) = 64.11.
+        assert!((n("en14651_sf20.ron").unwrap() - 31.035).abs() < 0.01);
+        assert!((n("en14651_ms2_5.ron").unwrap() - 64.11).abs() < 0.01);
+        assert_eq!(n("en14651_plain.ron"), None);
+    }
 
     #[test]
     fn reads_band_and_fpz_files() {
