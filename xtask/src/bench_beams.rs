@@ -10,7 +10,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use ldpmf_driver::commands::run::model_code_line;
+use ldpmf_driver::commands::run::{
+    beam_plane_fiber_counts, fiber_plane_csv, model_code_line, read_fiber_plane_csv,
+};
 use ldpmf_driver::history::History;
 use ldpmf_driver::postprocess::en14651::{self, En14651Result, En14651Specimen};
 use ldpmf_driver::postprocess::fpz::FpzThresholds;
@@ -213,6 +215,8 @@ pub struct BeamRun {
     /// Fibers per band at CMOD [`RATIO_CMOD_MM`] (the paper's Fig. 6), with the step's CMOD,
     /// if the run reached it (`fibers_bands_at.csv`).
     pub bands_at_fig6: Option<(f64, Bands)>,
+    /// Fibers crossing the flat crack plane per band (`fibers_plane.csv`; see [`read_plane`]).
+    pub plane: Option<[f64; 3]>,
     /// FPZ outputs reached.
     pub fpz: Vec<FpzRead>,
 }
@@ -223,11 +227,13 @@ impl BeamRun {
         let bands = read_bands(&run.dir.join("fibers_bands.csv"));
         let bands_at_fig6 = read_bands_at(&run.dir.join("fibers_bands_at.csv"), RATIO_CMOD_MM);
         let fpz = read_fpz(&run.dir.join("fpz.csv"));
+        let plane = bands.and_then(|_| read_plane(&run.dir));
         Self {
             run,
             en14651,
             bands,
             bands_at_fig6,
+            plane,
             fpz,
         }
     }
@@ -235,6 +241,25 @@ impl BeamRun {
     fn fpz_at(&self, at: f64) -> Option<&FpzRead> {
         self.fpz.iter().find(|f| (f.at_mm - at).abs() < 1e-9)
     }
+}
+
+/// The flat-plane fiber counts of the run in `dir`: its `fibers_plane.csv`, or, for a run made
+/// before that file existed, the counts of the meso-structure built again from the run's
+/// `scenario.ron` (no solve; `ldpmf_driver::commands::run::beam_plane_fiber_counts`), then
+/// written to `fibers_plane.csv` so that the next report reads them.
+fn read_plane(dir: &Path) -> Option<[f64; 3]> {
+    let file = dir.join("fibers_plane.csv");
+    let c = match read_fiber_plane_csv(&file) {
+        Some(c) => c,
+        None => {
+            let c = beam_plane_fiber_counts(&dir.join("scenario.ron"), None)
+                .map_err(|e| eprintln!("  {}: no plane count: {e}", dir.display()))
+                .ok()??;
+            let _ = rep::write_file(&file, &fiber_plane_csv(&c));
+            c
+        }
+    };
+    Some([c.bottom as f64, c.middle as f64, c.top as f64])
 }
 
 fn scenario_target(s: &Scenario, path: &Path) -> Option<f64> {
@@ -386,6 +411,83 @@ pub fn run(args: Args) -> XResult {
     Ok(())
 }
 
+/// The per-band counts of one run under one counting rule.
+type CountOf = fn(&BeamRun) -> Option<[f64; 3]>;
+
+/// One count table (module doc of the report section): ours per band and in total against
+/// Tables 6 and 5, for the counts `get` of each run; rows also go to `csv`.
+fn count_table(
+    beams: &[(Mix, Vec<BeamRun>)],
+    rule: &str,
+    title: &str,
+    get: CountOf,
+    csv: &mut String,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "### Fibers crossing {title}\n\n\
+         | mix | band | ours mean ± std | n | CMOD of the count mm | Table 6 mean | Table 5 mean | ours / Table 6 | within {:.0} % |\n\
+         |---|---|---|---|---|---|---|---|---|",
+        100.0 * COUNT_TOLERANCE
+    );
+    for (mix, runs) in beams {
+        let Some(t) = mix.table else { continue };
+        let cmods: Vec<f64> = runs
+            .iter()
+            .filter(|r| get(r).is_some())
+            .map(|r| r.run.reached_mm())
+            .collect();
+        let cm = if rule == "plane" {
+            "(placement)".to_string()
+        } else {
+            stats("cmod", &cmods)
+                .map_or_else(|| "–".into(), |c| format!("{:.3}–{:.3}", c.min, c.max))
+        };
+        for (k, band) in ["bottom", "middle", "top", "total"].iter().enumerate() {
+            let ours: Vec<f64> = runs
+                .iter()
+                .filter_map(get)
+                .map(|b| if k < 3 { b[k] } else { b.iter().sum() })
+                .collect();
+            let st = stats(band, &ours);
+            let (t6, t5) = if k < 3 {
+                (mean_u32(TABLE6[t].band(k)), mean_u32(TABLE5[t].band(k)))
+            } else {
+                (
+                    (0..3).map(|b| mean_u32(TABLE6[t].band(b))).sum(),
+                    (0..3).map(|b| mean_u32(TABLE5[t].band(b))).sum(),
+                )
+            };
+            let c = compare_mean(st.as_ref().map(|x| x.mean), t6, COUNT_TOLERANCE);
+            let _ = writeln!(
+                s,
+                "| {} | {band} | {} | {} | {cm} | {t6:.1} | {t5:.1} | {} | {} |",
+                TABLE6[t].mix,
+                fmt_stats(&st, 1),
+                st.as_ref().map_or(0, |x| x.n),
+                fmt_ratio(c.ratio),
+                if c.pass { "PASS" } else { "FAIL" }
+            );
+            let _ = writeln!(
+                csv,
+                "{rule},{},{band},{},{},{},{t6:.4},{t5:.4},{},{}",
+                mix.paper,
+                st.as_ref()
+                    .map_or(String::new(), |x| format!("{:.4}", x.mean)),
+                st.as_ref()
+                    .and_then(|x| x.std_dev)
+                    .map_or(String::new(), |d| format!("{d:.4}")),
+                st.as_ref().map_or(0, |x| x.n),
+                c.ratio.map_or(String::new(), |r| format!("{r:.4}")),
+                if c.pass { "PASS" } else { "FAIL" }
+            );
+        }
+    }
+    s.push('\n');
+    s
+}
+
 /// Fibers expected to cross a flat ligament section of an EN 14651 prism for straight fibers
 /// of uniform position and isotropic orientation: N = V_f A / (2 A_f), the orientation factor
 /// 1/2 of 3-D random fibers (Krenchel 1975; Soroushian & Lee 1990), A the ligament area
@@ -410,8 +512,8 @@ fn stereology_section(beams: &[(Mix, Vec<BeamRun>)]) -> String {
          (A = width × (height − notch depth), 150 × 125 mm² here) when fibers are straight, uniformly placed and isotropic (orientation factor \
          1/2). Walls and a rough crack raise the count above N_iso; the ratio should not \
          depend on the dosage or the fiber type when fibers are placed at random.\n\n\
-         | mix | V_f | d_f mm | N_iso | ours / N_iso | Table 6 / N_iso | Table 5 / N_iso |\n\
-         |---|---|---|---|---|---|---|\n",
+         | mix | V_f | d_f mm | N_iso | ours (crack) / N_iso | ours (plane) / N_iso | Table 6 / N_iso | Table 5 / N_iso |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     let dir = rep::workspace_root().join("data/scenarios");
     for (mix, runs) in beams {
@@ -428,15 +530,22 @@ fn stereology_section(beams: &[(Mix, Vec<BeamRun>)]) -> String {
             .map(|b| b.crossing.iter().sum())
             .collect();
         let ours = stats("total", &ours).map(|x| x.mean / n_iso);
+        let plane: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| r.plane)
+            .map(|b| b.iter().sum())
+            .collect();
+        let plane = stats("plane", &plane).map(|x| x.mean / n_iso);
         let t6: f64 = (0..3).map(|b| mean_u32(TABLE6[t].band(b))).sum();
         let t5: f64 = (0..3).map(|b| mean_u32(TABLE5[t].band(b))).sum();
         let _ = writeln!(
             s,
-            "| {} | {:.2} % | {} | {n_iso:.1} | {} | {:.3} | {:.3} |",
+            "| {} | {:.2} % | {} | {n_iso:.1} | {} | {} | {:.3} | {:.3} |",
             mix.paper,
             100.0 * f.volume_fraction,
             f.diameter,
             fmt_ratio(ours),
+            fmt_ratio(plane),
             t6 / n_iso,
             t5 / n_iso
         );
@@ -580,71 +689,26 @@ fn report(
     let _ = writeln!(
         s,
         "## Fibers bridging the crack per band (paper Tables 5 and 6)\n\n\
-         Counted at each run's last converged step (the paper: at the end of the test), in \
-         thirds of the ligament; a fiber counts once, in the band of its widest crossing \
-         (`postprocess::fiber_bands`). PASS: our mean within {:.0} % of Table 6's mean.\n\n\
-         | mix | band | ours mean ± std | n | CMOD of the count mm | Table 6 mean | Table 5 mean | ours / Table 6 | within {:.0} % |\n\
-         |---|---|---|---|---|---|---|---|---|",
-        100.0 * COUNT_TOLERANCE,
+         Two counts per run, in thirds of the ligament. **Crack**: at each run's last \
+         converged step (the paper: at the end of the test), the fibers crossing an opened \
+         facet (|w| > `crack_min_opening_mm`, 0.01 mm) within d_a of the crack plane; a fiber \
+         counts once, in the band of its widest crossing (`postprocess::fiber_bands`, \
+         `fibers_crack.csv` lists them). **Plane**: the fibers crossing the flat plane of the \
+         notch on the ligament, as placed (`plane_counts`, `fibers_plane.csv`; geometric, the \
+         same for any solver). PASS: our mean within {:.0} % of Table 6's mean.\n",
         100.0 * COUNT_TOLERANCE
     );
     let mut count_csv = String::from(
-        "mix,band,ours_mean,ours_std,n,table6_mean,table5_mean,ratio_to_table6,pass\n",
+        "rule,mix,band,ours_mean,ours_std,n,table6_mean,table5_mean,ratio_to_table6,pass\n",
     );
-    for (mix, runs) in beams {
-        let Some(t) = mix.table else { continue };
-        let cmods: Vec<f64> = runs
-            .iter()
-            .filter(|r| r.bands.is_some())
-            .map(|r| r.run.reached_mm())
-            .collect();
-        let cm = stats("cmod", &cmods)
-            .map_or_else(|| "–".into(), |c| format!("{:.3}–{:.3}", c.min, c.max));
-        for (k, band) in ["bottom", "middle", "top", "total"].iter().enumerate() {
-            let ours: Vec<f64> = runs
-                .iter()
-                .filter_map(|r| r.bands)
-                .map(|b| {
-                    if k < 3 {
-                        b.crossing[k]
-                    } else {
-                        b.crossing.iter().sum()
-                    }
-                })
-                .collect();
-            let st = stats(band, &ours);
-            let (t6, t5) = if k < 3 {
-                (mean_u32(TABLE6[t].band(k)), mean_u32(TABLE5[t].band(k)))
-            } else {
-                (
-                    (0..3).map(|b| mean_u32(TABLE6[t].band(b))).sum(),
-                    (0..3).map(|b| mean_u32(TABLE5[t].band(b))).sum(),
-                )
-            };
-            let c = compare_mean(st.as_ref().map(|x| x.mean), t6, COUNT_TOLERANCE);
-            let _ = writeln!(
-                s,
-                "| {} | {band} | {} | {} | {cm} | {t6:.1} | {t5:.1} | {} | {} |",
-                TABLE6[t].mix,
-                fmt_stats(&st, 1),
-                st.as_ref().map_or(0, |x| x.n),
-                fmt_ratio(c.ratio),
-                if c.pass { "PASS" } else { "FAIL" }
-            );
-            let _ = writeln!(
-                count_csv,
-                "{},{band},{},{},{},{t6:.4},{t5:.4},{},{}",
-                mix.paper,
-                st.as_ref()
-                    .map_or(String::new(), |x| format!("{:.4}", x.mean)),
-                st.as_ref()
-                    .and_then(|x| x.std_dev)
-                    .map_or(String::new(), |d| format!("{d:.4}")),
-                st.as_ref().map_or(0, |x| x.n),
-                c.ratio.map_or(String::new(), |r| format!("{r:.4}")),
-                if c.pass { "PASS" } else { "FAIL" }
-            );
-        }
+    let rules: [(&str, &str, CountOf); 2] = [
+        ("crack", "the crack (last converged step)", |r| {
+            r.bands.map(|b| b.crossing)
+        }),
+        ("plane", "the flat crack plane (as placed)", |r| r.plane),
+    ];
+    for (rule, title, get) in rules {
+        s.push_str(&count_table(beams, rule, title, get, &mut count_csv));
     }
     let _ = rep::write_file(&dir.join("beams-counts.csv"), &count_csv);
     let _ = writeln!(s, "\nData: `beams-counts.csv`.\n");

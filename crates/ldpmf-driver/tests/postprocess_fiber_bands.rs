@@ -4,8 +4,8 @@
 
 use ldpmf_driver::postprocess::PointMm;
 use ldpmf_driver::postprocess::fiber_bands::{
-    Band, CrackLigament, FiberBandError, FiberCrackCrossing, FiberFate, count_fibers, counts_of,
-    crack_fibers,
+    Band, CrackLigament, FiberBandError, FiberCrackCrossing, FiberFate, PlaneCounts, count_fibers,
+    counts_of, crack_fibers, plane_counts,
 };
 
 /// SF: 2 v_d = 0.094 mm for L_e = L_f / 2 (paper §4.3), so v_d = 0.047 mm.
@@ -99,6 +99,47 @@ fn jin2016_fiber_bands_rows_per_fiber_match_the_counts() {
         counts_of(&rows, c.len(), in_crack),
         count_fibers(&c, &lig).unwrap()
     );
+}
+
+#[test]
+fn jin2016_fiber_bands_flat_plane_count() {
+    // Crack plane x = 275 mm; ligament z (here y) 25..150 mm, thirds at 66.67 and 108.33 mm.
+    let lig = CrackLigament::en14651_prism(275.0, 10.0);
+    let seg = |x1: f64, y1: f64, x2: f64, y2: f64| {
+        (PointMm::new(x1, y1, 75.0), PointMm::new(x2, y2, 75.0))
+    };
+    let s = [
+        seg(250.0, 40.0, 300.0, 40.0),   // bottom
+        seg(300.0, 60.0, 260.0, 100.0),  // crosses at y = 85: middle
+        seg(270.0, 20.0, 280.0, 30.0),   // crosses at y = 25 (the notch tip): bottom
+        seg(270.0, 10.0, 280.0, 20.0),   // crosses at y = 15: in the notch, not counted
+        seg(276.0, 80.0, 320.0, 80.0),   // one side only
+        seg(250.0, 140.0, 275.0, 140.0), // end on the plane: counts (x >= x_c side)
+        seg(275.0, 120.0, 300.0, 120.0), // end on the plane, other end x > x_c: not counted
+        seg(275.0, 90.0, 275.0, 130.0),  // in the plane: not counted
+    ];
+    let c = plane_counts(&s, &lig).unwrap();
+    assert_eq!(
+        c,
+        PlaneCounts {
+            bottom: 2,
+            middle: 1,
+            top: 1
+        }
+    );
+    assert_eq!(c.total(), 4);
+    // The half-width and opening threshold play no part.
+    let wide = CrackLigament {
+        half_width_mm: 0.0,
+        min_opening_mm: 5.0,
+        ..lig
+    };
+    assert_eq!(plane_counts(&s, &wide).unwrap(), c);
+    let bad = [(
+        PointMm::new(f64::NAN, 0.0, 0.0),
+        PointMm::new(1.0, 1.0, 1.0),
+    )];
+    assert!(plane_counts(&bad, &lig).is_err());
 }
 
 #[test]

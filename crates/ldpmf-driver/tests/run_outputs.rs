@@ -211,4 +211,13 @@ fn assert_crack_rows_match_bands(out: &std::path::Path) {
             .starts_with("fiber,band,from_crack_plane_mm,")
     );
     assert_eq!(lines.count(), total, "{rows}");
+    // The flat-plane count is written too, and the driver recomputes it from the scenario
+    // written to the run folder (what `cargo xtask bench-beams --replot` does for old runs).
+    let plane = ldpmf_driver::commands::run::read_fiber_plane_csv(&out.join("fibers_plane.csv"))
+        .expect("fibers_plane.csv");
+    let again =
+        ldpmf_driver::commands::run::beam_plane_fiber_counts(&out.join("scenario.ron"), None)
+            .unwrap()
+            .expect("a fiber beam");
+    assert_eq!(plane, again);
 }

@@ -35,6 +35,7 @@ use ldpmf_assembly::system::StructuralSystem;
 use ldpmf_constitutive::fiber::{CrossingStatus, FiberLaw, FiberParams, SideLaw};
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_geometry::mesostructure::Mesostructure;
+use ldpmf_geometry::specimen::SpecimenShape;
 use ldpmf_geometry::tessellation::Facet;
 use ldpmf_geometry::vtk::{self, PvdCollection};
 
@@ -47,8 +48,8 @@ use crate::plot::{Chart, Series, write_png, write_svg};
 use crate::postprocess::astm_c1550::{self, AstmC1550Result};
 use crate::postprocess::en14651::{self, En14651Result};
 use crate::postprocess::fiber_bands::{
-    CrackFiber, CrackLigament, FiberBandCounts, FiberCrackCrossing, FiberFate, count_fibers,
-    counts_of, crack_fibers,
+    CrackFiber, CrackLigament, FiberBandCounts, FiberCrackCrossing, FiberFate, PlaneCounts,
+    count_fibers, counts_of, crack_fibers, plane_counts,
 };
 use crate::postprocess::fpz::{
     FacetDissipation, FpzFacet, FpzOptions, FpzSummary, HeightBanding, LoadingRate, analyse,
@@ -301,6 +302,9 @@ pub struct RunReport {
     /// Beams with fibers: the fibers counted in `fiber_bands`, one row each
     /// (`fibers_crack.csv`), in increasing fiber index.
     pub crack_fibers: Vec<CrackFiber>,
+    /// Beams with fibers: the fibers crossing the flat crack plane x = x_c on the ligament,
+    /// per band (`fibers_plane.csv`; geometric, [`plane_counts`]).
+    pub fiber_plane: Option<PlaneCounts>,
     /// Beams with fibers: fibers bridging the crack at the asked control values that the run
     /// reached (`outputs.fibers_at_mm`).
     pub fiber_bands_at: Vec<FiberBandsRow>,
@@ -962,6 +966,99 @@ pub fn run_scenario_file(path: &Path, settings: &RunSettings) -> Result<RunRepor
     })
 }
 
+/// The meso-structure the test needs (for a beam with FE end zones: the mid-span block only).
+fn generate_for_test(
+    path: &Path,
+    scenario: &Scenario,
+    test: &TestSpec,
+) -> Result<Mesostructure, RunError> {
+    let setup_err = |e: SetupError| RunError::Setup {
+        scenario: path.to_path_buf(),
+        source: Box::new(e),
+    };
+    let base = scenario.mesostructure_spec();
+    let spec = match test {
+        TestSpec::Beam(b) => beam_mesostructure_spec(&base, b),
+        TestSpec::Panel(p) => panel_mesostructure_spec(&base, p),
+    }
+    .map_err(setup_err)?;
+    Mesostructure::generate(&spec).map_err(|e| RunError::Generation {
+        scenario: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// The crack ligament of the fiber counts of a beam: plane x = `crack_plane_x_mm`, heights
+/// `ligament_z_mm`, the scenario's half-width (default d_a) and opening threshold.
+fn beam_crack_ligament(
+    scenario: &Scenario,
+    crack_plane_x_mm: f64,
+    ligament_z_mm: (f64, f64),
+) -> CrackLigament {
+    CrackLigament {
+        vertical_axis: Axis::Z,
+        notch_tip_mm: ligament_z_mm.0,
+        top_mm: ligament_z_mm.1,
+        crack_axis: Axis::X,
+        crack_position_mm: crack_plane_x_mm,
+        half_width_mm: scenario
+            .outputs
+            .crack_half_width_mm
+            .unwrap_or_else(|| scenario.mix.grading.da()),
+        min_opening_mm: scenario.outputs.crack_min_opening_mm,
+    }
+}
+
+/// The fibers of `meso` crossing the flat crack plane of `ligament` (`fibers_plane.csv`).
+fn fiber_plane_counts(
+    meso: &Mesostructure,
+    ligament: &CrackLigament,
+) -> Result<PlaneCounts, crate::postprocess::fiber_bands::FiberBandError> {
+    let segments: Vec<(PointMm, PointMm)> = meso
+        .fibers
+        .iter()
+        .map(|f| {
+            (
+                PointMm::new(f.a.x, f.a.y, f.a.z),
+                PointMm::new(f.b.x, f.b.y, f.b.z),
+            )
+        })
+        .collect();
+    plane_counts(&segments, ligament)
+}
+
+/// The flat-section fiber count of the EN 14651 beam of the scenario at `path` (with `seed`
+/// if given): the meso-structure `ldpmf run` would build, no solve (a second or two). `None`
+/// for a plain beam or a test that is not a beam. For the counts of runs made before
+/// `fibers_plane.csv` existed (`cargo xtask bench-beams --replot`).
+pub fn beam_plane_fiber_counts(
+    path: &Path,
+    seed: Option<u64>,
+) -> Result<Option<PlaneCounts>, RunError> {
+    let mut scenario = Scenario::from_file(path)?;
+    if let Some(s) = seed {
+        scenario.seed = s;
+    }
+    let test = scenario.test_or_default(path)?;
+    let (TestSpec::Beam(_), SpecimenShape::NotchedPrism(prism), Some(_)) =
+        (&test, &scenario.specimen, &scenario.fibers)
+    else {
+        return Ok(None);
+    };
+    let ligament = beam_crack_ligament(
+        &scenario,
+        prism.notch_center_x(),
+        (prism.notch_tip_z(), prism.origin_mm[2] + prism.height_mm),
+    );
+    let meso = generate_for_test(path, &scenario, &test)?;
+    fiber_plane_counts(&meso, &ligament)
+        .map(Some)
+        .map_err(|e| RunError::Generation {
+            scenario: path.to_path_buf(),
+            message: format!("fibers crossing the crack plane: {e}"),
+        })
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_in_pool(
     path: &Path,
@@ -981,16 +1078,7 @@ fn run_in_pool(
     };
     // Generation.
     let t0 = Instant::now();
-    let base = scenario.mesostructure_spec();
-    let spec = match test {
-        TestSpec::Beam(b) => beam_mesostructure_spec(&base, b),
-        TestSpec::Panel(p) => panel_mesostructure_spec(&base, p),
-    }
-    .map_err(setup_err)?;
-    let meso = Mesostructure::generate(&spec).map_err(|e| RunError::Generation {
-        scenario: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let meso = generate_for_test(path, scenario, test)?;
     let generation_s = t0.elapsed().as_secs_f64();
     // Set-up.
     let t0 = Instant::now();
@@ -1069,18 +1157,7 @@ fn run_in_pool(
                 }),
                 ..FpzOptions::default()
             };
-            let lig = CrackLigament {
-                vertical_axis: Axis::Z,
-                notch_tip_mm: b.ligament_z_mm.0,
-                top_mm: b.ligament_z_mm.1,
-                crack_axis: Axis::X,
-                crack_position_mm: b.crack_plane_x_mm,
-                half_width_mm: scenario
-                    .outputs
-                    .crack_half_width_mm
-                    .unwrap_or_else(|| scenario.mix.grading.da()),
-                min_opening_mm: scenario.outputs.crack_min_opening_mm,
-            };
+            let lig = beam_crack_ligament(scenario, b.crack_plane_x_mm, b.ligament_z_mm);
             (o, Some(lig))
         }
         Built::Panel(_) => (FpzOptions::default(), None),
@@ -1175,6 +1252,16 @@ fn run_in_pool(
         },
         _ => (None, Vec::new()),
     };
+    let fiber_plane = match &ligament {
+        Some(lig) if !meso.fibers.is_empty() => match fiber_plane_counts(&meso, lig) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                notes.push(format!("fibers crossing the crack plane: {e}"));
+                None
+            }
+        },
+        _ => None,
+    };
     let curve = std::mem::take(&mut outs.curve);
     let abscissa = if kind == TestKind::Beam {
         "cmod_mm"
@@ -1191,6 +1278,7 @@ fn run_in_pool(
         astm_c1550: None,
         fiber_bands,
         crack_fibers,
+        fiber_plane,
         fiber_bands_at: std::mem::take(&mut outs.fiber_bands_at),
         fpz: std::mem::take(&mut outs.fpz),
         stats,
@@ -1278,6 +1366,9 @@ fn run_in_pool(
             &out_dir.join("fibers_bands_at.csv"),
             &fiber_bands_at_csv(&report.fiber_bands_at),
         )?;
+    }
+    if let Some(c) = &report.fiber_plane {
+        write_text(&out_dir.join("fibers_plane.csv"), &fiber_plane_csv(c))?;
     }
     if let Some(c) = &report.fiber_bands {
         write_text(&out_dir.join("fibers_bands.csv"), &fiber_bands_csv(c))?;
@@ -1574,6 +1665,38 @@ pub fn fiber_bands_csv(c: &FiberBandCounts) -> String {
         let _ = writeln!(s, "{name},{n},{a},{r},{p}");
     }
     s
+}
+
+/// `fibers_plane.csv`: the fibers crossing the flat crack plane per band and the total
+/// (`band,crossing`).
+pub fn fiber_plane_csv(c: &PlaneCounts) -> String {
+    format!(
+        "band,crossing\nbottom,{}\nmiddle,{}\ntop,{}\ntotal,{}\n",
+        c.bottom,
+        c.middle,
+        c.top,
+        c.total()
+    )
+}
+
+/// Reads `fibers_plane.csv` ([`fiber_plane_csv`]); `None` if the file is missing or not of
+/// that form.
+pub fn read_fiber_plane_csv(path: &Path) -> Option<PlaneCounts> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut c = PlaneCounts::default();
+    let mut seen = 0;
+    for line in text.lines().skip(1) {
+        let (band, n) = line.split_once(',')?;
+        let n: usize = n.trim().parse().ok()?;
+        match band {
+            "bottom" => c.bottom = n,
+            "middle" => c.middle = n,
+            "top" => c.top = n,
+            _ => continue,
+        }
+        seen += 1;
+    }
+    (seen == 3).then_some(c)
 }
 
 /// `fibers_crack.csv`: one row per fiber counted in `fibers_bands.csv` (its widest crossing):

@@ -67,6 +67,19 @@ pub struct CrackLigament {
 }
 
 impl CrackLigament {
+    /// The band of height `h_mm` on the ligament: thirds of `top_mm − notch_tip_mm`, a point
+    /// exactly on a third line in the upper band.
+    pub fn band_of(&self, h_mm: f64) -> Band {
+        let s = (h_mm - self.notch_tip_mm) / (self.top_mm - self.notch_tip_mm);
+        if s < 1.0 / 3.0 {
+            Band::Bottom
+        } else if s < 2.0 / 3.0 {
+            Band::Middle
+        } else {
+            Band::Top
+        }
+    }
+
     /// The EN 14651 prism of the paper (formulation.md §5.1) in a frame with x along the beam
     /// (mid-span at `crack_position_mm`), y up from the bottom face: notch tip y0 = 25 mm,
     /// top y1 = 150 mm; the caller picks the half-width.
@@ -237,7 +250,6 @@ pub fn crack_fibers(
     check(ligament)?;
     let mut representative: HashMap<usize, CrackFiber> = HashMap::new();
     let mut crossings_in_crack = 0;
-    let span = ligament.top_mm - ligament.notch_tip_mm;
     for (index, c) in crossings.iter().enumerate() {
         let bad = |field, value, fix| FiberBandError::Crossing {
             index,
@@ -275,14 +287,7 @@ pub fn crack_fibers(
             continue;
         }
         crossings_in_crack += 1;
-        let s = (h - ligament.notch_tip_mm) / span;
-        let band = if s < 1.0 / 3.0 {
-            Band::Bottom
-        } else if s < 2.0 / 3.0 {
-            Band::Middle
-        } else {
-            Band::Top
-        };
+        let band = ligament.band_of(h);
         representative
             .entry(c.fiber)
             .and_modify(|r| {
@@ -343,4 +348,68 @@ pub fn counts_of(
         }
     }
     out
+}
+
+/// Fibers crossing the flat crack plane per band: the *flat-section* count (paper Tables 5–6
+/// compared in `docs/validation/paper-beams.md`). Purely geometric: the fibers as placed,
+/// whatever the crack does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct PlaneCounts {
+    /// Bottom third.
+    pub bottom: usize,
+    /// Middle third.
+    pub middle: usize,
+    /// Top third.
+    pub top: usize,
+}
+
+impl PlaneCounts {
+    /// All bands.
+    pub fn total(&self) -> usize {
+        self.bottom + self.middle + self.top
+    }
+}
+
+/// Counts the straight fibers `segments` (end points, mm) that cross the plane x = x_c of
+/// `ligament` (along `crack_axis`) at a height on the ligament (notch tip to top), per band of
+/// the crossing point ([`CrackLigament::band_of`]). A fiber crosses when its ends lie on
+/// either side, one end on the plane counting as the side x ≥ x_c (so a fiber is never counted
+/// twice); the half-width and the opening threshold play no part.
+pub fn plane_counts(
+    segments: &[(PointMm, PointMm)],
+    ligament: &CrackLigament,
+) -> Result<PlaneCounts, FiberBandError> {
+    check(ligament)?;
+    let mut out = PlaneCounts::default();
+    let xc = ligament.crack_position_mm;
+    for (index, (a, b)) in segments.iter().enumerate() {
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(FiberBandError::Crossing {
+                index,
+                fiber: index,
+                field: "end points",
+                value: f64::NAN,
+                fix: "give finite fiber end points in mm",
+            });
+        }
+        let (xa, xb) = (a.along(ligament.crack_axis), b.along(ligament.crack_axis));
+        if (xa < xc) == (xb < xc) {
+            continue;
+        }
+        let t = (xc - xa) / (xb - xa);
+        let (ha, hb) = (
+            a.along(ligament.vertical_axis),
+            b.along(ligament.vertical_axis),
+        );
+        let h = ha + t * (hb - ha);
+        if h < ligament.notch_tip_mm || h > ligament.top_mm {
+            continue;
+        }
+        match ligament.band_of(h) {
+            Band::Bottom => out.bottom += 1,
+            Band::Middle => out.middle += 1,
+            Band::Top => out.top += 1,
+        }
+    }
+    Ok(out)
 }
