@@ -179,6 +179,13 @@ fn single_fiber_facet_reproduces_the_crossing_law() {
         let fibers = with.fibers().expect("fibers");
         let (fe, fd) = (fibers.elastic_energy(), fibers.dissipated_energy());
         assert!(fe >= 0.0 && fd > 0.0, "fiber energies {fe}, {fd}");
+        // Per facet (the FPZ of the LDPM-F facet): the facets' parts add up to the total.
+        let per_facet: f64 = fibers
+            .facets_with_crossings()
+            .iter()
+            .map(|&f| fibers.committed_facet_dissipation(f))
+            .sum();
+        assert!((per_facet - fd).abs() <= 1e-12 * fd, "{per_facet} vs {fd}");
         let de = with.dissipated_energy() - bare.dissipated_energy();
         assert!((de - fd).abs() <= 1e-9 * fd, "{de} vs {fd}");
         let ee = with.elastic_energy() - bare.elastic_energy();

@@ -387,6 +387,13 @@ pub struct Outputs {
     /// Fig. 6). The last converged step is always counted (`fibers_bands.csv`).
     #[serde(default = "default_fibers_at")]
     pub fibers_at_mm: Vec<f64>,
+    /// FPZ of the LDPM-F facet (default true): the fiber bridging acts in parallel with the
+    /// matrix on a facet (Jin et al. 2016, §2: the crack-bridging forces of the fibers that
+    /// cross a facet are added and act in parallel with the LDPM law), so a facet's stress is
+    /// the matrix traction plus Σ P_f / A and its dissipation the matrix's plus its crossings'.
+    /// `false`: the matrix alone (what the runs before 2026-12-14 wrote).
+    #[serde(default = "default_true")]
+    pub fpz_with_fibers: bool,
     /// Fraction of the largest facet power at the peak-load step that a facet must dissipate
     /// to be in the FPZ when `fpz_thresholds` is `None` (default 0.0124, paper §5).
     #[serde(default = "default_fpz_power_fraction")]
@@ -405,6 +412,10 @@ fn default_fpz_power_fraction() -> f64 {
     FPZ_POWER_FRACTION_OF_PEAK
 }
 
+fn default_true() -> bool {
+    true
+}
+
 fn default_min_opening() -> f64 {
     0.01
 }
@@ -420,6 +431,7 @@ impl Default for Outputs {
             fpz_thresholds: None,
             fibers_at_mm: default_fibers_at(),
             fpz_power_fraction_of_peak: FPZ_POWER_FRACTION_OF_PEAK,
+            fpz_with_fibers: true,
         }
     }
 }

@@ -498,6 +498,22 @@ impl FiberBridging {
         s
     }
 
+    /// Energy dissipated so far by the committed crossings of facet `f` (N mm; zero for a facet
+    /// without crossings): the parallel fiber part of the LDPM-F facet's dissipation.
+    pub fn committed_facet_dissipation(&self, f: usize) -> f64 {
+        self.crossings_of_facet(f)
+            .map(|c| {
+                self.energies(
+                    c,
+                    &self.committed[c],
+                    &self.committed_response[c],
+                    self.work_nmm[c],
+                )
+                .1
+            })
+            .sum()
+    }
+
     /// Number of crossings whose committed response is active.
     pub fn active_count(&self) -> usize {
         self.committed_response

@@ -576,6 +576,8 @@ struct StepOutputs<'a> {
     /// The FPZ power threshold relative to the peak (`Outputs::fpz_power_fraction_of_peak`),
     /// when the scenario gives no absolute thresholds.
     fpz_relative: Option<f64>,
+    /// The FPZ of the LDPM-F facet, matrix + fibers (`Outputs::fpz_with_fibers`).
+    fpz_with_fibers: bool,
     /// Largest load so far (N), the largest facet power of that step (J/s) and its control
     /// value (mm).
     peak_load_n: f64,
@@ -652,7 +654,7 @@ impl StepOutputs<'_> {
                 message: e.to_string(),
             });
         }
-        // Per-facet dissipated energy (matrix), N mm.
+        // Per-facet dissipated energy (matrix, and the fibers in parallel), N mm.
         let model = &sys.model;
         for (d, (s, v)) in self
             .cur_dissipated
@@ -660,6 +662,11 @@ impl StepOutputs<'_> {
             .zip(model.committed_states().iter().zip(&model.facets.volume))
         {
             *d = s.dissipated * v;
+        }
+        if let (true, Some(fb)) = (self.fpz_with_fibers, model.fibers()) {
+            for &f in fb.facets_with_crossings() {
+                self.cur_dissipated[f] += fb.committed_facet_dissipation(f);
+            }
         }
         if self.kind == TestKind::Beam
             && self.fpz_relative.is_some()
@@ -691,6 +698,7 @@ impl StepOutputs<'_> {
                     &self.prev_dissipated,
                     dt,
                     &self.fpz_options,
+                    self.fpz_with_fibers,
                 ) {
                     Ok(summary) => self.fpz.push(FpzRow {
                         at_mm: at,
@@ -834,26 +842,39 @@ fn reached(control: f64, at: f64) -> bool {
 }
 
 /// The FPZ of the committed state: facet stresses and the energy each facet dissipated in the
-/// last step (`cur` − `prev`, N mm) over the step's physical time `dt` (s).
+/// last step (`cur` − `prev`, N mm) over the step's physical time `dt` (s). With
+/// `with_fibers`, a facet's stress is the LDPM-F traction: the matrix's plus the bridging
+/// force of its crossings over its area (`cur`/`prev` then hold the fibers' dissipation too).
 fn fpz_of(
     sys: &StructuralSystem,
     cur: &[f64],
     prev: &[f64],
     dt: f64,
     options: &FpzOptions,
+    with_fibers: bool,
 ) -> Result<FpzSummary, crate::postprocess::fpz::FpzError> {
     let model = &sys.model;
+    let fibers = model.fibers().filter(|_| with_fibers);
     let facets: Vec<FpzFacet> = model
         .committed_states()
         .iter()
         .enumerate()
         .map(|(f, s)| {
             let g = &model.facets.geometry[f];
+            let mut t = s.stress;
+            if let Some(fb) = fibers
+                && g.area > 0.0
+            {
+                let p = fb.committed_facet_force(f);
+                t.n += p.n / g.area;
+                t.m += p.m / g.area;
+                t.l += p.l / g.area;
+            }
             FpzFacet {
                 centroid: PointMm::new(g.centroid.x, g.centroid.y, g.centroid.z),
-                sigma_n_mpa: s.stress.n,
-                sigma_m_mpa: s.stress.m,
-                sigma_l_mpa: s.stress.l,
+                sigma_n_mpa: t.n,
+                sigma_m_mpa: t.m,
+                sigma_l_mpa: t.l,
                 dissipation: FacetDissipation::EnergyIncrement {
                     energy_n_mm: (cur[f] - prev[f]).max(0.0),
                     time_increment_s: dt,
@@ -1190,6 +1211,7 @@ fn run_in_pool(
         prev_dissipated: vec![0.0; n_facets],
         cur_dissipated: vec![0.0; n_facets],
         prev_control: 0.0,
+        fpz_with_fibers: scenario.outputs.fpz_with_fibers,
         fpz_relative: scenario
             .outputs
             .fpz_thresholds
