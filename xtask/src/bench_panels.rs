@@ -17,6 +17,7 @@ use ldpmf_driver::postprocess::astm_c1550::{self, AstmC1550Result};
 use ldpmf_driver::postprocess::curve::integral_up_to;
 use ldpmf_driver::postprocess::panel_cracks::{
     CrackFacet, CrackPattern, CrackPatternOptions, LoadDrop, find_radial_cracks, load_drops,
+    steep_drops,
 };
 use ldpmf_driver::scenario::Scenario;
 use ldpmf_geometry::specimen::SpecimenShape;
@@ -117,8 +118,10 @@ pub struct PanelRun {
     pub energy_j: f64,
     /// Radial cracks of the last state, or why there are none.
     pub cracks: Result<CrackPattern, String>,
-    /// Load drops.
+    /// Load drops (a fall, then a rise again; `load_drops`).
     pub drops: Vec<LoadDrop>,
+    /// Steep drops (falls steeper than the initial stiffness; `steep_drops`).
+    pub steep: Vec<LoadDrop>,
 }
 
 /// The facets of the last `snapshot_*_facets.vtu` in `dir`: centroids and |w|.
@@ -210,13 +213,37 @@ fn analyse(run: RunRecord, options: &CrackPatternOptions) -> PanelRun {
     let cracks = read_last_facets(&run.dir)
         .and_then(|(_, f)| find_radial_cracks(&f, options).map_err(|e| e.to_string()));
     let drops = load_drops(&run.x_mm, &run.load_n, DROP_FRACTION).unwrap_or_default();
+    let steep = steep_drops(&run.x_mm, &run.load_n, DROP_FRACTION)
+        .ok()
+        .flatten()
+        .unwrap_or_default();
     PanelRun {
         run,
         astm,
         energy_j,
         cracks,
         drops,
+        steep,
     }
+}
+
+/// "at mm: kN → kN; …" or "none".
+fn fmt_drops(drops: &[LoadDrop]) -> String {
+    if drops.is_empty() {
+        return "none".to_string();
+    }
+    drops
+        .iter()
+        .map(|d| {
+            format!(
+                "{:.3}: {:.2} → {:.2}",
+                d.at_mm,
+                d.load_n * 1e-3,
+                d.to_load_n * 1e-3
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// `cargo xtask bench-panels`.
@@ -318,7 +345,9 @@ fn report(
          the thickness, between 15 % of the radius and the edge, with |w| > {} mm; polar-angle \
          histogram of {}° bins smoothed over ±{} bins; peaks ≥ {:.0} % of the largest, ≥ {}° \
          apart (`postprocess::panel_cracks`). Load drops: falls of ≥ {:.0} % of the peak \
-         load. Expected (paper §6): three radial cracks at about 120° (here: 120 ± {}°), three \
+         load, either followed by a rise of as much (`load_drops`) or steeper than the initial \
+         loading stiffness (secant at 40 % of the peak; `steep_drops`: a quasi-static curve \
+         under deflection control falls in snaps without rising again). Expected (paper §6): three radial cracks at about 120° (here: 120 ± {}°), three \
          load drops for plain concrete, fibers raise the toughness.\n",
         if a.quick { " --quick" } else { "" },
         seeds.len(),
@@ -365,8 +394,8 @@ fn report(
         let _ = writeln!(s, "## {}\n\n{fig}\n", mix.label);
         let _ = writeln!(
             s,
-            "| seed | reached mm | peak kN at mm | energy to 5 / 10 / 20 / 40 mm J | energy of the curve J | load drops (at mm: kN → kN) | radial cracks (angles °) | angles between ° | 3 at 120 ± {ANGLE_TOLERANCE_DEG}° |\n\
-             |---|---|---|---|---|---|---|---|---|"
+            "| seed | reached mm | peak kN at mm | energy to 5 / 10 / 20 / 40 mm J | energy of the curve J | load drops (at mm: kN → kN) | steep drops (at mm: kN → kN) | radial cracks (angles °) | angles between ° | 3 at 120 ± {ANGLE_TOLERANCE_DEG}° |\n\
+             |---|---|---|---|---|---|---|---|---|---|"
         );
         for r in runs {
             let (peak, en) = match &r.astm {
@@ -390,22 +419,8 @@ fn report(
                 ),
                 None => ("–".into(), "–".into()),
             };
-            let drops = if r.drops.is_empty() {
-                "none".to_string()
-            } else {
-                r.drops
-                    .iter()
-                    .map(|d| {
-                        format!(
-                            "{:.3}: {:.2} → {:.2}",
-                            d.at_mm,
-                            d.load_n * 1e-3,
-                            d.to_load_n * 1e-3
-                        )
-                    })
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            };
+            let drops = fmt_drops(&r.drops);
+            let steep = fmt_drops(&r.steep);
             let (cr, between, ok) = match &r.cracks {
                 Ok(p) => (
                     format!(
@@ -438,7 +453,7 @@ fn report(
             };
             let _ = writeln!(
                 s,
-                "| {} | {:.4} | {peak} | {en} | {:.3} | {drops} | {cr} | {between} | {ok} |",
+                "| {} | {:.4} | {peak} | {en} | {:.3} | {drops} | {steep} | {cr} | {between} | {ok} |",
                 r.run.meta.seed,
                 r.run.reached_mm(),
                 r.energy_j

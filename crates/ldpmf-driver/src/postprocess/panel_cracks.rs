@@ -431,6 +431,60 @@ pub fn load_drops(
     Ok(drops)
 }
 
+/// Load at which the initial loading stiffness is read, as a fraction of the peak load
+/// ([`steep_drops`]).
+pub const INITIAL_STIFFNESS_AT_FRACTION: f64 = 0.4;
+
+/// The steep load drops of a curve that falls without rising again (quasi-static runs under
+/// deflection control): after the peak, each maximal run of consecutive segments along which
+/// the load falls faster than the initial loading stiffness K₀ (|ΔP/Δx| > K₀, or a fall at no
+/// deflection increment) and whose total fall is at least `min_drop_fraction` × the peak load.
+/// K₀ is the secant P/x at the first point that reaches [`INITIAL_STIFFNESS_AT_FRACTION`] of
+/// the peak. Scale: under a machine as stiff as the specimen, a fall steeper than K₀ is a
+/// snap (each radial crack of a plain panel opening through, paper §6.1). `None` in the
+/// result's place: no K₀ (the curve never loads, or that point has x ≤ 0).
+pub fn steep_drops(
+    x_mm: &[f64],
+    load_n: &[f64],
+    min_drop_fraction: f64,
+) -> Result<Option<Vec<LoadDrop>>, PanelCrackError> {
+    curve::validate(DROP_NAMES, x_mm, load_n)?;
+    if !(min_drop_fraction > 0.0 && min_drop_fraction < 1.0) {
+        return Err(PanelCrackError::DropFraction(min_drop_fraction));
+    }
+    let Some(i_peak) = (0..load_n.len()).max_by(|&a, &b| load_n[a].total_cmp(&load_n[b])) else {
+        return Ok(None);
+    };
+    let peak = load_n[i_peak];
+    let Some(j) = (0..=i_peak).find(|&j| load_n[j] >= INITIAL_STIFFNESS_AT_FRACTION * peak) else {
+        return Ok(None);
+    };
+    if !(peak > 0.0 && x_mm[j] > 0.0) {
+        return Ok(None);
+    }
+    let k0 = load_n[j] / x_mm[j];
+    let steep = |i: usize| {
+        let (dx, dp) = (x_mm[i + 1] - x_mm[i], load_n[i + 1] - load_n[i]);
+        dp < 0.0 && (dx <= 0.0 || -dp / dx > k0)
+    };
+    let mut drops = Vec::new();
+    let mut i = i_peak;
+    while i + 1 < load_n.len() {
+        if !steep(i) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i + 1 < load_n.len() && steep(i) {
+            i += 1;
+        }
+        if load_n[start] - load_n[i] >= min_drop_fraction * peak {
+            drops.push(drop_of(x_mm, load_n, start, i));
+        }
+    }
+    Ok(Some(drops))
+}
+
 fn drop_of(x: &[f64], y: &[f64], m: usize, lo: usize) -> LoadDrop {
     LoadDrop {
         at_mm: x[m],
@@ -444,6 +498,44 @@ fn drop_of(x: &[f64], y: &[f64], m: usize, lo: usize) -> LoadDrop {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn steep_drops_of_a_monotone_softening_curve() {
+        // Linear to 18 kN at 0.3 mm (K0 = 60 kN/mm), then three snaps (one at no deflection
+        // increment, two steeper than K0) between gentle softening (20 kN/mm), and a small
+        // steep fall (2 % of the peak) that is not a drop.
+        let pts = [
+            (0.0, 0.0),
+            (0.1, 6.0),
+            (0.2, 12.0),
+            (0.3, 18.0),
+            (0.35, 17.0),
+            (0.35, 15.0), // snap 1: 17 -> 14 at 0.35 mm
+            (0.35, 14.0),
+            (0.40, 13.0),
+            (0.41, 11.0), // snap 2: 200 kN/mm, 13 -> 10
+            (0.42, 10.0),
+            (0.50, 8.4),
+            (0.505, 8.04), // steep (72 kN/mm) but 0.36 kN = 2 % of the peak
+            (0.60, 6.2),
+            (0.61, 4.0), // snap 3: 220 kN/mm, 6.2 -> 4.0
+            (0.80, 3.0),
+        ];
+        let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+        let y: Vec<f64> = pts.iter().map(|p| 1e3 * p.1).collect();
+        let d = steep_drops(&x, &y, 0.05).unwrap().unwrap();
+        let got: Vec<(f64, f64, f64)> =
+            d.iter().map(|d| (d.at_mm, d.load_n, d.to_load_n)).collect();
+        assert_eq!(
+            got,
+            [(0.35, 17e3, 14e3), (0.40, 13e3, 10e3), (0.60, 6.2e3, 4e3)]
+        );
+        // The re-rise rule sees one drop in a curve that never rises.
+        assert_eq!(load_drops(&x, &y, 0.05).unwrap().len(), 1);
+        // No loading, no K0.
+        assert_eq!(steep_drops(&[0.0, 1.0], &[0.0, 0.0], 0.05).unwrap(), None);
+        assert!(steep_drops(&x, &y, 1.5).is_err());
+    }
 
     const R: f64 = 300.0;
 
