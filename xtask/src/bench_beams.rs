@@ -510,8 +510,10 @@ fn stereology_section(beams: &[(Mix, Vec<BeamRun>)]) -> String {
         "### The counts over random-fiber stereology\n\n\
          N_iso = V_f A / (2 A_f): the fibers a flat ligament section of area A crosses \
          (A = width × (height − notch depth), 150 × 125 mm² here) when fibers are straight, uniformly placed and isotropic (orientation factor \
-         1/2). Walls and a rough crack raise the count above N_iso; the ratio should not \
-         depend on the dosage or the fiber type when fibers are placed at random.\n\n\
+         1/2). Fibers kept inside the LDPM block (a fiber leaving it is drawn again) cross \
+         the plane more often, longer fibers more so; a rough crack adds the fibers crossing \
+         it off the plane. For fibers placed at random the ratio does not depend on the \
+         dosage (docs/design/bench-paper.md, \"What the counts say\").\n\n\
          | mix | V_f | d_f mm | N_iso | ours (crack) / N_iso | ours (plane) / N_iso | Table 6 / N_iso | Table 5 / N_iso |\n\
          |---|---|---|---|---|---|---|---|\n",
     );

@@ -20,6 +20,7 @@ use ldpmf_driver::postprocess::panel_cracks::{
     steep_drops,
 };
 use ldpmf_driver::scenario::Scenario;
+use ldpmf_driver::setup::panel::PIVOT_ANGLES_DEG;
 use ldpmf_geometry::specimen::SpecimenShape;
 use vtkio::model::{Attribute, DataSet, ElementType, IOBuffer, Vtk};
 
@@ -277,13 +278,20 @@ pub fn run(args: Args) -> XResult {
         let SpecimenShape::Cylinder(cyl) = base.specimen.clone() else {
             return Err(format!("{}: not a Cylinder specimen", src.display()).into());
         };
+        let support_diameter = match base.test_or_default(&src)? {
+            ldpmf_driver::scenario::TestSpec::Panel(p) => p
+                .support_diameter(&cyl)
+                .map_err(|e| format!("{}: {e}", src.display()))?,
+            _ => return Err(format!("{}: not a panel test", src.display()).into()),
+        };
         let options = CrackPatternOptions::for_panel(
             cyl.center_mm[0],
             cyl.center_mm[1],
             cyl.center_mm[2],
             cyl.diameter_mm,
             cyl.height_mm,
-        );
+        )
+        .with_supports(support_diameter, PIVOT_ANGLES_DEG);
         let target = a
             .target_mm
             .or(a.quick.then_some(QUICK_TARGET_MM))
@@ -342,7 +350,8 @@ fn report(
          Written by `cargo xtask bench-panels{}` (docs/design/bench-paper.md). {} seeds per \
          panel, {} thread(s) per run, machine load average {} at the start; runs under `{}`.\n\n\
          Crack pattern: facets of the last state (last VTU snapshot) in the bottom quarter of \
-         the thickness, between 15 % of the radius and the edge, with |w| > {} mm; polar-angle \
+         the thickness, between 15 % of the radius and the edge and farther than 15 % of the \
+         radius from each pivot centre (bearing zones), with |w| > {} mm; polar-angle \
          histogram of {}° bins smoothed over ±{} bins; peaks ≥ {:.0} % of the largest, ≥ {}° \
          apart (`postprocess::panel_cracks`). Load drops: falls of ≥ {:.0} % of the peak \
          load, either followed by a rise of as much (`load_drops`) or steeper than the initial \

@@ -5,8 +5,9 @@
 //! **Crack directions** ([`find_radial_cracks`]): the facets of the bottom layer (centroid
 //! within `layer_depth_mm` of the bottom face, where the bending tension opens the cracks)
 //! whose crack opening |w| exceeds `min_opening_mm` (default 0.05 mm) are *cracked*. Those
-//! between `inner_radius_mm` (the loading zone, where all cracks meet) and `outer_radius_mm`
-//! are binned by their polar angle around the panel axis (bins of `bin_deg`, each facet
+//! between `inner_radius_mm` (the loading zone, where all cracks meet) and `outer_radius_mm`,
+//! and farther than `support_exclusion_mm` from every support centre (the bearing zones of
+//! the pivots, crushed and cracked locally by the reactions), are binned by their polar angle around the panel axis (bins of `bin_deg`, each facet
 //! counts once), the histogram is smoothed circularly over ±`smoothing_bins` bins, and its
 //! local maxima are the crack candidates: the largest first, each accepted if it holds at
 //! least `min_peak_fraction` of the largest smoothed bin and lies at least
@@ -51,6 +52,10 @@ pub struct CrackPatternOptions {
     pub inner_radius_mm: f64,
     /// Facets farther from the axis are left out, mm (`f64::INFINITY`: none).
     pub outer_radius_mm: f64,
+    /// Centres (x, y) of the three supports (pivots), mm.
+    pub supports_xy_mm: [[f64; 2]; 3],
+    /// Facets closer than this to a support centre are left out (bearing zone), mm (0: none).
+    pub support_exclusion_mm: f64,
     /// Width of a histogram bin, degrees (default 5).
     pub bin_deg: f64,
     /// Circular moving average over ± this many bins (default 2: ± 10° with 5° bins).
@@ -65,7 +70,7 @@ impl CrackPatternOptions {
     /// The defaults of the module doc for a panel of `diameter_mm` and `thickness_mm` whose
     /// bottom face is centred at (`centre_x_mm`, `centre_y_mm`, `bottom_z_mm`): bottom layer
     /// a quarter of the thickness, inner radius 15 % of the panel radius, outer radius the
-    /// panel radius.
+    /// panel radius, no support exclusion (see [`CrackPatternOptions::with_supports`]).
     pub fn for_panel(
         centre_x_mm: f64,
         centre_y_mm: f64,
@@ -81,10 +86,34 @@ impl CrackPatternOptions {
             min_opening_mm: DEFAULT_MIN_OPENING_MM,
             inner_radius_mm: 0.15 * 0.5 * diameter_mm,
             outer_radius_mm: 0.5 * diameter_mm,
+            supports_xy_mm: [[0.0; 2]; 3],
+            support_exclusion_mm: 0.0,
             bin_deg: 5.0,
             smoothing_bins: 2,
             min_peak_fraction: 0.25,
             min_separation_deg: 40.0,
+        }
+    }
+}
+
+impl CrackPatternOptions {
+    /// The same rules with the bearing zones left out: discs of the inner radius (15 % of the
+    /// panel radius with [`CrackPatternOptions::for_panel`], the zone left out at the load)
+    /// around the three supports on a circle of `support_circle_diameter_mm` at
+    /// `angles_deg` from the x axis. On the 600 mm panels, the cracked facets near the pivots
+    /// lie within 50 mm of the pivot centres (docs/design/bench-paper.md).
+    pub fn with_supports(self, support_circle_diameter_mm: f64, angles_deg: [f64; 3]) -> Self {
+        let r = 0.5 * support_circle_diameter_mm;
+        Self {
+            supports_xy_mm: angles_deg.map(|a| {
+                let t = a.to_radians();
+                [
+                    self.centre_x_mm + r * t.cos(),
+                    self.centre_y_mm + r * t.sin(),
+                ]
+            }),
+            support_exclusion_mm: self.inner_radius_mm,
+            ..self
         }
     }
 }
@@ -206,6 +235,20 @@ fn check(o: &CrackPatternOptions) -> Result<(), PanelCrackError> {
             "give a radius larger than inner_radius_mm (f64::INFINITY: no limit)",
         );
     }
+    if !(o.support_exclusion_mm.is_finite() && o.support_exclusion_mm >= 0.0) {
+        return bad(
+            "support_exclusion_mm",
+            o.support_exclusion_mm,
+            "give a radius >= 0 mm (0: no exclusion)",
+        );
+    }
+    if o.supports_xy_mm.iter().flatten().any(|v| !v.is_finite()) {
+        return bad(
+            "supports_xy_mm",
+            f64::NAN,
+            "give finite support centres in mm",
+        );
+    }
     if !(o.bin_deg.is_finite() && o.bin_deg > 0.0 && o.bin_deg <= 30.0) {
         return bad("bin_deg", o.bin_deg, "give a bin width in (0, 30] degrees");
     }
@@ -274,6 +317,13 @@ pub fn find_radial_cracks(
         let (dx, dy) = (f.centroid.x - o.centre_x_mm, f.centroid.y - o.centre_y_mm);
         let r = dx.hypot(dy);
         if r < o.inner_radius_mm || r > o.outer_radius_mm {
+            continue;
+        }
+        let near_support = o.support_exclusion_mm > 0.0
+            && o.supports_xy_mm
+                .iter()
+                .any(|s| (f.centroid.x - s[0]).hypot(f.centroid.y - s[1]) < o.support_exclusion_mm);
+        if near_support {
             continue;
         }
         layer_facets += 1;
@@ -652,6 +702,41 @@ mod tests {
         assert!(none.cracks.is_empty() && none.angles_between_deg.is_empty());
         assert_eq!(none.cracked_facets, 0);
         assert!(none.layer_facets > 0);
+    }
+
+    #[test]
+    fn bearing_zones_of_the_pivots_are_left_out() {
+        // Three radial cracks between the pivots, and a dense cluster of cracked facets around
+        // each pivot (550 mm circle, 90°, 210°, 330°), within 40 mm of its centre: without the
+        // exclusion they are three more "cracks".
+        let mut f = synthetic(&[30.0, 150.0, 270.0], 2.0, 80);
+        let plain = options();
+        let o = plain.with_supports(550.0, [90.0, 210.0, 330.0]);
+        assert_eq!(o.support_exclusion_mm, 0.15 * R);
+        for (i, s) in o.supports_xy_mm.iter().enumerate() {
+            for j in 0..120u64 {
+                let (a, d) = (360.0 * unit(1000 + 7 * j + i as u64), 40.0 * unit(2000 + j));
+                f.push(CrackFacet {
+                    centroid: PointMm::new(
+                        s[0] + d * a.to_radians().cos(),
+                        s[1] + d * a.to_radians().sin(),
+                        3.0,
+                    ),
+                    opening_mm: 0.2,
+                });
+            }
+        }
+        let without = find_radial_cracks(&f, &plain).unwrap();
+        assert_eq!(without.cracks.len(), 6, "{without:?}");
+        let with = find_radial_cracks(&f, &o).unwrap();
+        assert_eq!(with.cracks.len(), 3, "{with:?}");
+        assert!(with.is_regular(3, 2.0), "{with:?}");
+        let bad = CrackPatternOptions {
+            support_exclusion_mm: -1.0,
+            ..o
+        };
+        let e = find_radial_cracks(&f, &bad).unwrap_err().to_string();
+        assert!(e.contains("support_exclusion_mm"), "{e}");
     }
 
     #[test]

@@ -141,7 +141,7 @@ impl PanelTest {
 
     /// The support-circle diameter on `panel`, mm, checked: the pads must lie on the panel
     /// and clear of the loading disc.
-    fn support_diameter(&self, panel: &Cylinder) -> Result<f64, SetupError> {
+    pub fn support_diameter(&self, panel: &Cylinder) -> Result<f64, SetupError> {
         self.validate()?;
         let ds = self.support_diameter_mm.unwrap_or(panel.diameter_mm - 50.0);
         let field = |field: &str, value: f64, fix: String| SetupError::Field {
