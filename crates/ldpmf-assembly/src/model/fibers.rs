@@ -502,15 +502,7 @@ impl FiberBridging {
     /// without crossings): the parallel fiber part of the LDPM-F facet's dissipation.
     pub fn committed_facet_dissipation(&self, f: usize) -> f64 {
         self.crossings_of_facet(f)
-            .map(|c| {
-                self.energies(
-                    c,
-                    &self.committed[c],
-                    &self.committed_response[c],
-                    self.work_nmm[c],
-                )
-                .1
-            })
+            .map(|c| self.committed_energies(c).1)
             .sum()
     }
 
@@ -557,34 +549,24 @@ impl FiberBridging {
         (stored, work - stored)
     }
 
+    /// (stored, dissipated) energy of committed crossing `c`, N mm.
+    fn committed_energies(&self, c: usize) -> (f64, f64) {
+        self.energies(
+            c,
+            &self.committed[c],
+            &self.committed_response[c],
+            self.work_nmm[c],
+        )
+    }
+
     /// Stored (elastic) energy of the committed crossings, N mm (sequential sum).
     pub fn elastic_energy(&self) -> f64 {
-        (0..self.len())
-            .map(|c| {
-                self.energies(
-                    c,
-                    &self.committed[c],
-                    &self.committed_response[c],
-                    self.work_nmm[c],
-                )
-                .0
-            })
-            .sum()
+        (0..self.len()).map(|c| self.committed_energies(c).0).sum()
     }
 
     /// Dissipated energy of the committed crossings, N mm (sequential sum).
     pub fn dissipated_energy(&self) -> f64 {
-        (0..self.len())
-            .map(|c| {
-                self.energies(
-                    c,
-                    &self.committed[c],
-                    &self.committed_response[c],
-                    self.work_nmm[c],
-                )
-                .1
-            })
-            .sum()
+        (0..self.len()).map(|c| self.committed_energies(c).1).sum()
     }
 
     /// Energy dissipated by the fibers from the committed to the trial states, N mm
