@@ -32,7 +32,9 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use ldpmf_assembly::constraint::PiecewiseLinear;
 use ldpmf_assembly::system::StructuralSystem;
+use ldpmf_constitutive::bridging::facet_traction;
 use ldpmf_constitutive::fiber::{CrossingStatus, FiberLaw, FiberParams, SideLaw};
+use ldpmf_constitutive::frame::FacetVector;
 use ldpmf_constitutive::matrix::MatrixParams;
 use ldpmf_geometry::mesostructure::Mesostructure;
 use ldpmf_geometry::specimen::SpecimenShape;
@@ -861,15 +863,11 @@ fn fpz_of(
         .enumerate()
         .map(|(f, s)| {
             let g = &model.facets.geometry[f];
-            let mut t = s.stress;
-            if let Some(fb) = fibers
-                && g.area > 0.0
-            {
-                let p = fb.committed_facet_force(f);
-                t.n += p.n / g.area;
-                t.m += p.m / g.area;
-                t.l += p.l / g.area;
-            }
+            let matrix = FacetVector::new(s.stress.n, s.stress.m, s.stress.l);
+            // The sweep's traction (paper §2.3); A > 0 is checked when fibers are attached.
+            let t = fibers
+                .and_then(|fb| facet_traction(matrix, fb.committed_facet_force(f), g.area).ok())
+                .unwrap_or(matrix);
             FpzFacet {
                 centroid: PointMm::new(g.centroid.x, g.centroid.y, g.centroid.z),
                 sigma_n_mpa: t.n,
