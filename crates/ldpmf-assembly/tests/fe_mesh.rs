@@ -329,6 +329,32 @@ fn internal_forces_same_bits_with_one_and_two_threads() {
 }
 
 #[test]
+fn internal_forces_of_a_field_moving_few_nodes_match_the_stiffness() {
+    // The force sweep skips the elements at rest (a condensed end zone's interior in every
+    // product). A field that moves two nodes, then another that moves one other node, with
+    // the same workspace: K u each time, so no force of the first field is left behind.
+    let m = jittered_box();
+    let k = dense(&m.stiffness_matrix().unwrap());
+    let mut ws = m.workspace();
+    let mut f = vec![Vector3::zeros(); m.n_nodes()];
+    for moved in [vec![3usize, 17], vec![9]] {
+        let mut u = vec![Vector3::zeros(); m.n_nodes()];
+        for &i in &moved {
+            u[i] = Vector3::new(1e-3, -2e-3, 0.5e-3);
+        }
+        let ku = &k * flatten(&u);
+        m.internal_forces(&u, &mut f, &mut ws).unwrap();
+        let diff = (flatten(&f) - &ku).abs().max();
+        assert!(diff <= 1e-12 * ku.abs().max(), "moved {moved:?}: {diff:e}");
+        let loaded = f.iter().filter(|v| v.norm() > 0.0).count();
+        assert!(
+            loaded < m.n_nodes(),
+            "a local field loads only its neighbours"
+        );
+    }
+}
+
+#[test]
 fn internal_forces_report_wrong_lengths() {
     let m = structured_box(
         Point3::origin(),

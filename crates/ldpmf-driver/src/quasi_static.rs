@@ -848,7 +848,7 @@ impl QuasiStaticSolver {
     ) -> Result<f64, QuasiStaticError> {
         let t0 = Instant::now();
         let q: &[f64] = if use_trial_q { &self.w.qt } else { &self.q };
-        let r = match &self.condensation {
+        let r = match &mut self.condensation {
             Some((c, _)) => {
                 // The condensed unknowns stay zero in `q_full` here; their equilibrium values
                 // enter through the Schur correction (`condensed_residual`).

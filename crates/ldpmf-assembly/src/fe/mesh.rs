@@ -40,8 +40,12 @@ struct Lame {
 /// Scratch memory of [`FeMesh::internal_forces`]: the four nodal forces of every element.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeWorkspace {
-    /// f_a = V σ ∇N_a per element, N.
+    /// f_a = V σ ∇N_a per element, N (written for the loaded elements only).
     element_forces: Vec<[Vector3<f64>; 4]>,
+    /// Per node: its displacement is not zero.
+    node_moving: Vec<bool>,
+    /// Per element: one of its nodes moves (its forces are in `element_forces`).
+    element_loaded: Vec<bool>,
 }
 
 /// An elastic FE block (mm, t, MPa).
@@ -278,6 +282,8 @@ impl FeMesh {
     pub fn workspace(&self) -> FeWorkspace {
         FeWorkspace {
             element_forces: vec![[Vector3::zeros(); 4]; self.elements.len()],
+            node_moving: vec![false; self.nodes.len()],
+            element_loaded: vec![false; self.elements.len()],
         }
     }
 
@@ -300,20 +306,36 @@ impl FeMesh {
                 per: "FE element",
             });
         }
-        workspace
-            .element_forces
+        self.check_len(
+            "FE workspace nodes (make it with FeMesh::workspace)",
+            workspace.node_moving.len(),
+        )?;
+        // An element at rest carries no force (exactly: the law is linear), and a node whose
+        // elements are all at rest has none. Skipping them matters for a statically condensed
+        // end zone, whose interior is at rest in every stiffness product: only the elements at
+        // the interface are read and written.
+        let FeWorkspace {
+            element_forces,
+            node_moving,
+            element_loaded,
+        } = workspace;
+        node_moving
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
+            .zip(u)
+            .for_each(|(m, v)| *m = v.x != 0.0 || v.y != 0.0 || v.z != 0.0);
+        let moving = &*node_moving;
+        element_forces
+            .par_iter_mut()
+            .zip(element_loaded.par_iter_mut())
+            .with_min_len(MIN_CHUNK)
             .enumerate()
-            .for_each(|(e, out)| {
-                let ue = self.element_displacements(e, u);
-                // An element at rest carries no force (exactly: the law is linear). Skipping
-                // it matters for a statically condensed end zone, whose interior is at rest in
-                // every stiffness product.
-                if ue.iter().all(|v| v.x == 0.0 && v.y == 0.0 && v.z == 0.0) {
-                    *out = [Vector3::zeros(); 4];
+            .for_each(|(e, (out, loaded))| {
+                *loaded = self.elements[e].nodes.iter().any(|&n| moving[n]);
+                if !*loaded {
                     return;
                 }
+                let ue = self.element_displacements(e, u);
                 let t = &self.tets[e];
                 let c = self.lame[self.elements[e].material];
                 let s = t
@@ -323,7 +345,7 @@ impl FeMesh {
                     *o = s.mul_vector(g);
                 }
             });
-        let ef = &workspace.element_forces;
+        let (ef, loaded) = (&*element_forces, &*element_loaded);
         forces
             .par_iter_mut()
             .with_min_len(MIN_CHUNK)
@@ -331,7 +353,9 @@ impl FeMesh {
             .for_each(|(i, f)| {
                 let mut acc = Vector3::zeros();
                 for inc in &self.incidences[self.offsets[i]..self.offsets[i + 1]] {
-                    acc += ef[inc.element as usize][inc.local as usize];
+                    if loaded[inc.element as usize] {
+                        acc += ef[inc.element as usize][inc.local as usize];
+                    }
                 }
                 *f = acc;
             });

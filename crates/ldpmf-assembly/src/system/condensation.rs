@@ -80,6 +80,53 @@ struct InteriorBlock {
     /// One-column solve buffer and scratch.
     rhs: Mat<f64>,
     scratch: MemBuffer,
+    /// Coupled entries of the vector a Schur product acts on, and the product (length m).
+    x_coupled: Vec<f64>,
+    y_coupled: Vec<f64>,
+}
+
+impl InteriorBlock {
+    /// `y_coupled` = C x_c + c_λ x_λ with x_c the coupled entries of `x_r`. C is symmetric:
+    /// only its lower triangle is read (column j, rows j..m: contiguous), half the memory
+    /// traffic of the full m × m product, which bounds this kernel.
+    fn schur_product(&mut self, x_r: &[f64], x_lambda: f64) {
+        let m = self.coupled.len();
+        for (x, &j) in self.x_coupled.iter_mut().zip(&self.coupled) {
+            *x = x_r[j];
+        }
+        for (y, &c) in self.y_coupled.iter_mut().zip(&self.schur_lambda) {
+            *y = c * x_lambda;
+        }
+        let (xs, ys) = (&self.x_coupled, &mut self.y_coupled);
+        for j in 0..m {
+            let col = &self.schur[j * m + j..j * m + m];
+            let xj = xs[j];
+            // Row j: the dot of the column below the diagonal with x (symmetry); rows below
+            // j: x_j times the column.
+            let (below, xb, yb) = (&col[1..], &xs[j + 1..], &mut ys[j + 1..]);
+            let mut acc = [0.0f64; 4];
+            let mut cc = below.chunks_exact(4);
+            let mut cx = xb.chunks_exact(4);
+            let mut cy = yb.chunks_exact_mut(4);
+            for ((c, x), y) in (&mut cc).zip(&mut cx).zip(&mut cy) {
+                for l in 0..4 {
+                    acc[l] += c[l] * x[l];
+                    y[l] += c[l] * xj;
+                }
+            }
+            let mut tail = 0.0;
+            for ((c, x), y) in cc
+                .remainder()
+                .iter()
+                .zip(cx.remainder())
+                .zip(cy.into_remainder())
+            {
+                tail += c * x;
+                *y += c * xj;
+            }
+            ys[j] += col[0] * xj + ((acc[0] + acc[1]) + (acc[2] + acc[3])) + tail;
+        }
+    }
 }
 
 /// The condensation of a structural system (module doc).
@@ -351,7 +398,7 @@ impl StaticCondensation {
     /// `r_full` → `r_r` (retained entries, corrected); returns R̃. No solve: the LDPM part
     /// depends on retained unknowns only, so it is the same bits as at the expanded state.
     pub fn condensed_residual(
-        &self,
+        &mut self,
         q_r: &[f64],
         lambda: f64,
         r_full: &[f64],
@@ -381,19 +428,16 @@ impl StaticCondensation {
 
     /// y_r −= C x_r + c_λ x_λ on every block's coupled unknowns: with y_r the retained part
     /// of the full product at (x_r, condensed 0, x_λ), the product of the condensed matrix.
-    pub fn subtract_schur(&self, x_r: &[f64], x_lambda: f64, y_r: &mut [f64]) {
+    pub fn subtract_schur(&mut self, x_r: &[f64], x_lambda: f64, y_r: &mut [f64]) {
         debug_assert_eq!(x_r.len(), self.retained.len(), "retained unknowns");
         debug_assert_eq!(y_r.len(), self.retained.len(), "retained vector");
+        // Blocks in parallel, results added in block order: the same bits for any thread count.
+        self.blocks
+            .par_iter_mut()
+            .for_each(|b| b.schur_product(x_r, x_lambda));
         for b in &self.blocks {
-            let m = b.coupled.len();
-            for (a, &ja) in b.coupled.iter().enumerate() {
-                let mut s = b.schur_lambda[a] * x_lambda;
-                // C is symmetric: row a = column a (contiguous).
-                let col = &b.schur[a * m..a * m + m];
-                for (cb, &jb) in col.iter().zip(&b.coupled) {
-                    s += cb * x_r[jb];
-                }
-                y_r[ja] -= s;
+            for (y, &j) in b.y_coupled.iter().zip(&b.coupled) {
+                y_r[j] -= y;
             }
         }
     }
@@ -709,6 +753,8 @@ impl InteriorBlock {
             lambda_lambda,
             rhs: Mat::zeros(n_i, 1),
             scratch,
+            x_coupled: vec![0.0; m],
+            y_coupled: vec![0.0; m],
         })
     }
 }
