@@ -113,6 +113,14 @@ pub struct QuasiStaticOptions {
     pub cg_tolerance: f64,
     /// CG iterations per solve before giving up the correction.
     pub cg_max_iterations: usize,
+    /// Inexact Newton (S. C. Eisenstat, H. F. Walker, "Choosing the forcing terms in an
+    /// inexact Newton method", SIAM J. Sci. Comput. 17(1), 16, 1996, choice 2 with γ = 0.9,
+    /// α = 2 and their safeguard): > 0 makes the Krylov tolerance of each correction
+    /// η = 0.9 (ρ_k / ρ_(k−1))², ρ the relative residual, kept in [`cg_tolerance`, this]; the
+    /// first correction of a step uses this. 0 (default): every solve to `cg_tolerance`.
+    ///
+    /// [`cg_tolerance`]: Self::cg_tolerance
+    pub krylov_forcing_max: f64,
     /// Refactor the preconditioner when a CG solve needed more iterations than this.
     pub refactor_iterations: usize,
     /// Lower bound of the secant moduli as a fraction of the elastic ones (keeps K definite).
@@ -248,6 +256,7 @@ impl Default for QuasiStaticOptions {
             stagnation_iterations: 3,
             max_iterations: 25,
             cg_tolerance: 1e-2,
+            krylov_forcing_max: 0.0,
             cg_max_iterations: 200,
             refactor_iterations: 25,
             modulus_floor: 1e-6,
@@ -335,6 +344,15 @@ impl QuasiStaticOptions {
                 "acceptance_tolerance",
                 self.acceptance_tolerance.to_string(),
                 "give a value in [tolerance, 1), e.g. 1e-2 (equal to tolerance: never relax)",
+            );
+        }
+        if !(self.krylov_forcing_max == 0.0
+            || (self.krylov_forcing_max >= self.cg_tolerance && self.krylov_forcing_max < 1.0))
+        {
+            return bad(
+                "krylov_forcing_max",
+                self.krylov_forcing_max.to_string(),
+                "give 0 (fixed Krylov tolerance) or a value in [cg_tolerance, 1), e.g. 0.1",
             );
         }
         if !(pos(self.cg_tolerance) && self.cg_tolerance < 1.0) {
@@ -604,6 +622,8 @@ pub struct QuasiStaticSolver {
     /// Load factor and relative residual of the best iterate of the last attempt (`w.q_best`).
     best_lambda: f64,
     best_rel: f64,
+    /// Krylov tolerance of the next correction (relative to its right-hand side).
+    krylov_tolerance: f64,
     stats: SolverStats,
     step: usize,
 }
@@ -711,6 +731,7 @@ impl QuasiStaticSolver {
         let n_cond = if condensation.is_some() { n_full } else { 0 };
         let blocks = (options.block_tangent && options.linearization == Linearization::Tangent)
             .then(|| BlockTangent::new(&sys.model));
+        let krylov_tolerance = options.cg_tolerance;
         Ok(Self {
             options,
             pattern,
@@ -762,6 +783,7 @@ impl QuasiStaticSolver {
             bridge_plain_rel: f64::INFINITY,
             best_lambda: 0.0,
             best_rel: f64::INFINITY,
+            krylov_tolerance,
             stats,
             step: 0,
         })
@@ -956,7 +978,7 @@ impl QuasiStaticSolver {
             x.fill(0.0);
             result = Some(0);
         }
-        let tol = self.options.cg_tolerance * rhs_norm;
+        let tol = self.krylov_tolerance * rhs_norm;
         let mut basis = std::mem::take(&mut self.w.basis);
         if basis.len() < m + 1 {
             basis.resize(m + 1, vec![0.0; n1]);
@@ -1113,6 +1135,12 @@ impl QuasiStaticSolver {
         let mut since_best = 0;
         self.softening_secant = false;
         self.best_rel = f64::INFINITY;
+        let forcing = self.options.krylov_forcing_max;
+        self.krylov_tolerance = if forcing > 0.0 {
+            forcing
+        } else {
+            self.options.cg_tolerance
+        };
         for it in 1..=self.options.max_iterations {
             if !rel.is_finite() {
                 break;
@@ -1194,6 +1222,15 @@ impl QuasiStaticSolver {
                 alpha *= 0.5;
             }
             self.w.a = a;
+            if forcing > 0.0 && rel.is_finite() && rel_base > 0.0 {
+                // Eisenstat–Walker choice 2 and its safeguard.
+                let prev = self.krylov_tolerance;
+                let mut eta = 0.9 * (rel / rel_base).powi(2);
+                if 0.9 * prev * prev > 0.1 {
+                    eta = eta.max(0.9 * prev * prev);
+                }
+                self.krylov_tolerance = eta.clamp(self.options.cg_tolerance, forcing);
+            }
             if self.options.trace {
                 eprintln!(
                     "    tau {tau:.6} it {it:2} rel {rel:.3e} (from {rel_base:.3e}) alpha {alpha} \

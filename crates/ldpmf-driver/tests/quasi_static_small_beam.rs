@@ -107,6 +107,51 @@ fn quasi_static_small_beam_through_peak_into_softening() {
 }
 
 #[test]
+fn quasi_static_eisenstat_walker_forcing_reaches_the_same_curve() {
+    // Looser inner solves change the path, not the equilibrium states: the loads at the
+    // common CMODs agree to within 0.5 % of the peak (residual tolerance 1e-3), with fewer Krylov iterations
+    // per correction.
+    let mut b = beam();
+    let cmod = b.cmod;
+    let fixed = options(&b, 0.04);
+    let forced = QuasiStaticOptions {
+        krylov_forcing_max: 0.1,
+        ..fixed.clone()
+    };
+    let (r0, s0) = run(&mut b, fixed);
+    let mut b = beam();
+    let (r1, s1) = run(&mut b, forced);
+    eprintln!("fixed {s0:?}\nforced {s1:?}");
+    let peak = r0.iter().map(|r| r.reaction_n).fold(f64::MIN, f64::max);
+    let mut compared = 0;
+    for a in &r0 {
+        if let Some(c) = r1
+            .iter()
+            .find(|c| (c.gauges[cmod] - a.gauges[cmod]).abs() < 1e-12)
+        {
+            let d = (c.reaction_n - a.reaction_n).abs() / peak;
+            assert!(
+                d < 5e-3,
+                "CMOD {:.4} mm: {} vs {} N",
+                a.gauges[cmod],
+                c.reaction_n,
+                a.reaction_n
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 3, "only {compared} common CMODs");
+    let per =
+        |s: &ldpmf_driver::quasi_static::SolverStats| s.cg_iterations as f64 / s.iterations as f64;
+    assert!(
+        per(&s1) < per(&s0),
+        "Krylov iterations per correction: forced {:.2} vs fixed {:.2}",
+        per(&s1),
+        per(&s0)
+    );
+}
+
+#[test]
 fn quasi_static_first_step_equals_the_linear_elastic_solution() {
     let mut b = beam();
     let cmod = b.cmod;
@@ -195,6 +240,13 @@ fn quasi_static_options_errors_name_the_field() {
             ..base.clone()
         },
         "average_reference",
+    );
+    bad(
+        QuasiStaticOptions {
+            krylov_forcing_max: 1e-3,
+            ..base.clone()
+        },
+        "krylov_forcing_max",
     );
     bad(
         QuasiStaticOptions {
