@@ -34,6 +34,11 @@ pub(super) struct Preconditioner {
     rhs64: Mat<f64>,
     rhs32: Mat<f32>,
     scratch: MemBuffer,
+    /// Parallelism of the numeric factorizations: the rayon pool's threads (faer splits the
+    /// dense supernode updates by output blocks, so the factor is the same bits with any
+    /// count; `quasi_static_same_bits_with_one_and_two_threads`). The triangular solves stay
+    /// sequential.
+    par: Par,
 }
 
 fn fail(e: &dyn std::fmt::Debug) -> QuasiStaticError {
@@ -96,9 +101,13 @@ impl Preconditioner {
             }
             o => analyse(o)?,
         };
+        let par = match rayon::current_num_threads() {
+            0 | 1 => Par::Seq,
+            t => Par::rayon(t),
+        };
         let scratch_req = symbolic
-            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-            .or(symbolic.factorize_numeric_llt_scratch::<f32>(Par::Seq, Default::default()))
+            .factorize_numeric_llt_scratch::<f64>(par, Default::default())
+            .or(symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()))
             .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
         let scratch = MemBuffer::try_new(scratch_req).map_err(|e| fail(&e))?;
@@ -110,6 +119,7 @@ impl Preconditioner {
             rhs64: Mat::zeros(n, 1),
             rhs32: Mat::zeros(n, 1),
             scratch,
+            par,
         };
         this.factorize(k)?;
         Ok(this)
@@ -153,7 +163,7 @@ impl Preconditioner {
                     k32,
                     Side::Lower,
                     Default::default(),
-                    Par::Seq,
+                    self.par,
                     MemStack::new(&mut self.scratch),
                     Default::default(),
                 )
@@ -174,7 +184,7 @@ impl Preconditioner {
                 k.as_ref(),
                 Side::Lower,
                 Default::default(),
-                Par::Seq,
+                self.par,
                 MemStack::new(&mut self.scratch),
                 Default::default(),
             )
