@@ -274,6 +274,7 @@ fn scenario_target(s: &Scenario, path: &Path) -> Option<f64> {
 /// at the FPZ output nearest the peak load (module constants; bench-paper.md).
 fn calibrate_fpz(a: &BenchArgs, runs_dir: &Path, data: &Path) -> Result<(f64, String), String> {
     let dir = runs_dir.join("fpz-calibration");
+    let seed = FPZ_CALIBRATION_SEED;
     let sc = dir.join("scenario-bench.ron");
     let probes = vec![0.03, 0.035, 0.04, 0.045, 0.05, 0.055];
     if !a.replot {
@@ -285,14 +286,14 @@ fn calibrate_fpz(a: &BenchArgs, runs_dir: &Path, data: &Path) -> Result<(f64, St
     }
     eprintln!(
         "FPZ threshold calibration: plain beam, seed {}, CMOD to 0.06 mm",
-        a.first_seed
+        seed
     );
     let r = rep::run_one(
         &sc,
         "fpz-calibration",
-        a.first_seed,
+        seed,
         0.06,
-        &dir.join(format!("seed-{}", a.first_seed)),
+        &dir.join(format!("seed-{}", seed)),
         a.threads,
         a.replot,
         "cmod_mm",
@@ -330,13 +331,17 @@ fn calibrate_fpz(a: &BenchArgs, runs_dir: &Path, data: &Path) -> Result<(f64, St
          run: {:.1} s.",
         100.0 * FPZ_POWER_FRACTION_OF_PEAK_MAX,
         best.max_power_j_per_s,
-        a.first_seed,
+        seed,
         best.control_mm,
         peak_cmod,
         r.meta.wall_s
     );
     Ok((threshold, note))
 }
+
+/// Seed of the plain beam whose peak calibrates the FPZ power threshold: fixed, so that a bench
+/// over other seeds (`--first-seed`, a re-run of some seeds) uses the same threshold.
+const FPZ_CALIBRATION_SEED: u64 = 1;
 
 /// `cargo xtask bench-beams`.
 pub fn run(args: Args) -> XResult {
