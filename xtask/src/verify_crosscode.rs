@@ -281,6 +281,7 @@ pub fn run(args: Args) -> crate::XResult {
                     peers_max: hi,
                     ours: o,
                 });
+                post_peak_rows(test, &ours, ours_end, &peer, &mut rows);
             }
         }
         // Largest energy-balance error once the external work exceeds 1e-3 of its final value
@@ -824,6 +825,74 @@ fn tpb_peer_peak_band(peer: &[peers::PeerCurve]) -> (Vec<f64>, (f64, f64)) {
         .collect();
     let b = band(&vals);
     (vals, b)
+}
+
+/// Abscissae after the peak (strain, or the dogbone's displacement in mm) where the stress is
+/// compared with the envelope of the peers that reach them; about evenly spaced from past the
+/// peers' peaks to near the end of their curves (the shortest full-length peer).
+fn post_peak_abscissae(test: TestName) -> &'static [f64] {
+    match test {
+        TestName::UcFixed => &[0.005, 0.0065, 0.008, 0.0095],
+        TestName::UcFree => &[0.003, 0.0035, 0.004, 0.0045],
+        TestName::Dogbone => &[0.04, 0.06, 0.08, 0.095],
+        _ => &[],
+    }
+}
+
+/// |stress| of `ours` after the peak against the min … max of the peers that reach each
+/// abscissa (no widening), as summary rows; reported, not gated (the issue's gate for these
+/// tests is the peak). A point beyond our run's end `end` gets NaN and a note.
+fn post_peak_rows(
+    test: TestName,
+    ours: &[(f64, f64)],
+    end: f64,
+    peer: &[peers::PeerCurve],
+    rows: &mut Vec<SummaryRow>,
+) {
+    let (mut inside, mut compared) = (0, 0);
+    let unit = if test == TestName::Dogbone {
+        "u_"
+    } else {
+        "strain_"
+    };
+    let suffix = if test == TestName::Dogbone { "mm" } else { "" };
+    for &x in post_peak_abscissae(test) {
+        let vals: Vec<f64> = peer
+            .iter()
+            .filter_map(|p| peers::interpolate(&p.pairs(1, 2), x).map(f64::abs))
+            .collect();
+        let (lo, hi) = band(&vals);
+        let o = if x <= end {
+            peers::interpolate(ours, x).map_or(f64::NAN, f64::abs)
+        } else {
+            println!("  post-peak at {unit}{x}{suffix}: not compared, our run ended at {end:.4}");
+            f64::NAN
+        };
+        if o.is_finite() {
+            compared += 1;
+            let ok = o >= lo && o <= hi;
+            inside += usize::from(ok);
+            println!(
+                "  post-peak at {unit}{x}{suffix}: peers {lo:.3}..{hi:.3} ({} reach it), ours {o:.3} \
+                 MPa -> {}",
+                vals.len(),
+                if ok { "inside" } else { "outside" }
+            );
+        }
+        rows.push(SummaryRow {
+            test: test.dir().into(),
+            quantity: format!("stress_at_{unit}{x}{suffix}_MPa"),
+            peers_min: lo,
+            peers_max: hi,
+            ours: o,
+        });
+    }
+    if compared > 0 {
+        println!(
+            "{} post-peak: {inside} of {compared} points inside the peers' envelope",
+            test.dir()
+        );
+    }
 }
 
 /// Loads at u = 0.5 and 1.0 mm of `ours` against the peers that reach that u (no widening),

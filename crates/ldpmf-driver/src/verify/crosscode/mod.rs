@@ -573,9 +573,14 @@ pub fn verify_dir(root: &Path) -> PathBuf {
 
 /// Mass scaling used by default per test (module doc of `explicit`): selective scaling to a
 /// target step; the loading times are 10³–10⁴ × the first periods, so inertia stays small.
+/// The TPB is the exception that needs the smaller step: at 2e-6 s (+93 % of the beam's mass,
+/// +943 % on the LDPM block) its load oscillates about ±300 N and the raw peak is 4064 N, 6.7 %
+/// above the peers; at 1e-6 s (+15 %; LDPM +161 %) the peak is 3807 N, inside their band
+/// (docs/verification.md §9).
 pub fn default_mass_scaling(test: TestName) -> MassScaling {
     match test {
         TestName::UniaxialStrain => MassScaling::TargetStep(4e-6),
+        TestName::Tpb => MassScaling::TargetStep(1e-6),
         _ => MassScaling::TargetStep(2e-6),
     }
 }
