@@ -186,12 +186,22 @@ pub struct QuasiStaticOptions {
     /// for the Krylov products (`ldpmf_assembly::system::block_tangent`; default true) instead
     /// of a pass over the facets per product. The same products to round-off.
     pub block_tangent: bool,
+    /// A *crawl*: this many consecutive converged steps whose increments are all at most
+    /// [`CRAWL_INCREMENT_FACTOR`] × `min_increment_mm` (the iteration creeps through a
+    /// non-smooth point, each step accepted, the control hardly moving). Handled as a failure
+    /// at the minimum increment: the next rescue, else the run stops with
+    /// [`QuasiStaticError::Crawl`], the last converged state kept. 0: creep on.
+    pub crawl_steps: usize,
     /// What to change, in this order, when a step fails at the minimum increment, before the
     /// run stops (module doc, "Rescue"): each rescue retries the step from the committed state
     /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps. Empty:
     /// stop at the first such failure.
     pub rescues: Vec<Rescue>,
 }
+
+/// Increments up to this multiple of `min_increment_mm` count toward a crawl
+/// ([`QuasiStaticOptions::crawl_steps`]).
+pub const CRAWL_INCREMENT_FACTOR: f64 = 10.0;
 
 /// Converged steps a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
@@ -279,6 +289,7 @@ impl Default for QuasiStaticOptions {
             fiber_tangent: true,
             condense_end_zones: true,
             block_tangent: true,
+            crawl_steps: 25,
             rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
@@ -473,6 +484,24 @@ pub enum QuasiStaticError {
         residual: f64,
         /// Its tolerance.
         tolerance: f64,
+    },
+    /// A crawl ([`QuasiStaticOptions::crawl_steps`]) with no rescue left.
+    #[error(
+        "stalled after step {step}: the last {steps} converged steps moved the control gauge by \
+         {advance_mm:e} mm in all (each increment at most {CRAWL_INCREMENT_FACTOR} x \
+         min_increment_mm) to {gauge_mm:.6} mm: the iteration creeps through a non-smooth point; \
+         the system holds the last converged state. Try another seed or iteration path \
+         (rescues), a larger crawl_steps, or crawl_steps: 0 to creep on"
+    )]
+    Crawl {
+        /// Last converged step (1-based).
+        step: usize,
+        /// Gauge at the last converged state, mm.
+        gauge_mm: f64,
+        /// Steps of the crawl.
+        steps: usize,
+        /// Gauge advance over them, mm.
+        advance_mm: f64,
     },
 }
 
@@ -1492,6 +1521,8 @@ impl QuasiStaticSolver {
         let mut next_rescue = 0;
         let mut since_rescue = 0;
         let mut rescuing = false;
+        // The current crawl: its converged steps and the gauge before its first.
+        let mut crawl = (0usize, self.tau);
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -1575,6 +1606,41 @@ impl QuasiStaticSolver {
                         inc = (inc * 1.5).min(o.max_increment_mm);
                     } else if iters >= o.hard_iterations {
                         inc = (inc * 0.6).max(o.min_increment_mm);
+                    }
+                    if step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12) {
+                        if crawl.0 == 0 {
+                            crawl.1 = self.tau - dir * step_inc;
+                        }
+                        crawl.0 += 1;
+                    } else {
+                        crawl.0 = 0;
+                    }
+                    if o.crawl_steps > 0 && crawl.0 >= o.crawl_steps {
+                        let (steps, from) = crawl;
+                        crawl.0 = 0;
+                        if let Some(&r) = o.rescues.get(next_rescue) {
+                            // As after a failure at the minimum increment (below).
+                            next_rescue += 1;
+                            since_rescue = 0;
+                            self.start_rescue(r);
+                            self.stats.rescues += 1;
+                            if o.trace {
+                                eprintln!(
+                                    "  rescue {next_rescue} after a crawl at {:.6}: {r:?}",
+                                    self.tau
+                                );
+                            }
+                            inc = o.initial_increment_mm;
+                            consecutive_cuts = 0;
+                            self.refactor_pending = true;
+                            continue;
+                        }
+                        return Err(QuasiStaticError::Crawl {
+                            step: self.step,
+                            gauge_mm: self.tau,
+                            steps,
+                            advance_mm: (self.tau - from).abs(),
+                        });
                     }
                 }
                 Err(rel) => {

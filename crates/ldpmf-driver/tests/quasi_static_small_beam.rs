@@ -391,3 +391,42 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
     assert_eq!(two.rescued_steps, 0);
     assert_eq!(two.cuts, 6, "two cuts per try: 0.001 and 0.0005 mm");
 }
+
+#[test]
+fn quasi_static_crawl_uses_the_rescues_then_stops() {
+    // Every increment at the minimum (min = initial = max): each converged step counts toward
+    // a crawl, so after `crawl_steps` steps the next rescue starts, and with none left the run
+    // stops with Crawl, the converged state kept.
+    let attempt = |rescues: Vec<Rescue>| {
+        let mut b = beam();
+        let o = QuasiStaticOptions {
+            initial_increment_mm: 1e-4,
+            max_increment_mm: 1e-4,
+            min_increment_mm: 1e-4,
+            crawl_steps: 3,
+            rescues,
+            ..options(&b, 0.01)
+        };
+        let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
+        let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
+        let QuasiStaticError::Crawl {
+            steps, advance_mm, ..
+        } = err
+        else {
+            panic!("{err}")
+        };
+        assert_eq!(steps, 3);
+        assert!((advance_mm - 3e-4).abs() < 1e-12, "{advance_mm}");
+        assert!(err.to_string().contains("crawl_steps"), "{err}");
+        (solver.stats(), solver.control_value())
+    };
+    let (none, at) = attempt(Vec::new());
+    assert_eq!((none.steps, none.rescues), (3, 0));
+    assert!(
+        (at - 3e-4).abs() < 1e-12,
+        "the converged state is kept: {at}"
+    );
+    let (one, at) = attempt(vec![Rescue::NoExtrapolation]);
+    assert_eq!((one.steps, one.rescues), (6, 1));
+    assert!((at - 6e-4).abs() < 1e-12, "{at}");
+}
