@@ -317,6 +317,9 @@ impl ExplicitRun {
 }
 
 /// The solver of a run.
+// One per run, read once: the size of the quasi-static variant's options costs nothing, and
+// boxing it would only burden every scenario match.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SolverSpec {
     /// Path-following quasi-static solver (`crate::quasi_static`).
