@@ -186,12 +186,13 @@ pub struct QuasiStaticOptions {
     /// for the Krylov products (`ldpmf_assembly::system::block_tangent`; default true) instead
     /// of a pass over the facets per product. The same products to round-off.
     pub block_tangent: bool,
-    /// A *crawl*: this many consecutive converged steps whose increments are all at most
-    /// [`CRAWL_INCREMENT_FACTOR`] × `min_increment_mm` (the iteration creeps through a
-    /// non-smooth point, each step accepted, the control hardly moving). Handled as a failure
-    /// at the minimum increment: the next rescue, else the run stops with
+    /// A *crawl*: this many step attempts (converged or cut) in a row with increments of at
+    /// most [`CRAWL_INCREMENT_FACTOR`] × `min_increment_mm`, not interrupted by a converged
+    /// step with a larger one (the iteration creeps through a non-smooth point, steps
+    /// accepted between cuts, the control hardly moving). Handled at the next converged step as
+    /// a failure at the minimum increment: the next rescue, else the run stops with
     /// [`QuasiStaticError::Crawl`], the last converged state kept. 0: creep on.
-    pub crawl_steps: usize,
+    pub crawl_attempts: usize,
     /// What to change, in this order, when a step fails at the minimum increment, before the
     /// run stops (module doc, "Rescue"): each rescue retries the step from the committed state
     /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps. Empty:
@@ -200,7 +201,7 @@ pub struct QuasiStaticOptions {
 }
 
 /// Increments up to this multiple of `min_increment_mm` count toward a crawl
-/// ([`QuasiStaticOptions::crawl_steps`]).
+/// ([`QuasiStaticOptions::crawl_attempts`]).
 pub const CRAWL_INCREMENT_FACTOR: f64 = 10.0;
 
 /// Converged steps a rescue holds before the user's options return.
@@ -289,7 +290,7 @@ impl Default for QuasiStaticOptions {
             fiber_tangent: true,
             condense_end_zones: true,
             block_tangent: true,
-            crawl_steps: 25,
+            crawl_attempts: 30,
             rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
@@ -485,21 +486,21 @@ pub enum QuasiStaticError {
         /// Its tolerance.
         tolerance: f64,
     },
-    /// A crawl ([`QuasiStaticOptions::crawl_steps`]) with no rescue left.
+    /// A crawl ([`QuasiStaticOptions::crawl_attempts`]) with no rescue left.
     #[error(
-        "stalled after step {step}: the last {steps} converged steps moved the control gauge by \
-         {advance_mm:e} mm in all (each increment at most {CRAWL_INCREMENT_FACTOR} x \
-         min_increment_mm) to {gauge_mm:.6} mm: the iteration creeps through a non-smooth point; \
-         the system holds the last converged state. Try another seed or iteration path \
-         (rescues), a larger crawl_steps, or crawl_steps: 0 to creep on"
+        "stalled after step {step}: {attempts} step attempts in a row with increments of at most \
+         {CRAWL_INCREMENT_FACTOR} x min_increment_mm moved the control gauge by {advance_mm:e} mm \
+         in all, to {gauge_mm:.6} mm: the iteration creeps through a non-smooth point; the \
+         system holds the last converged state. Try another seed or iteration path (rescues), a \
+         larger crawl_attempts, or crawl_attempts: 0 to creep on"
     )]
     Crawl {
         /// Last converged step (1-based).
         step: usize,
         /// Gauge at the last converged state, mm.
         gauge_mm: f64,
-        /// Steps of the crawl.
-        steps: usize,
+        /// Attempts of the crawl.
+        attempts: usize,
         /// Gauge advance over them, mm.
         advance_mm: f64,
     },
@@ -1521,7 +1522,7 @@ impl QuasiStaticSolver {
         let mut next_rescue = 0;
         let mut since_rescue = 0;
         let mut rescuing = false;
-        // The current crawl: its converged steps and the gauge before its first.
+        // The current crawl: its attempts and the committed gauge at its start.
         let mut crawl = (0usize, self.tau);
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
@@ -1546,6 +1547,7 @@ impl QuasiStaticSolver {
                 self.tau + dir * step_inc
             };
             let diss_before = sys.model.dissipated_energy();
+            let tau_before = self.tau;
             let mut outcome = self.attempt(sys, tau)?;
             if outcome.is_err()
                 && o.bridge_after_cuts > 0
@@ -1609,14 +1611,14 @@ impl QuasiStaticSolver {
                     }
                     if step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12) {
                         if crawl.0 == 0 {
-                            crawl.1 = self.tau - dir * step_inc;
+                            crawl.1 = tau_before;
                         }
                         crawl.0 += 1;
                     } else {
                         crawl.0 = 0;
                     }
-                    if o.crawl_steps > 0 && crawl.0 >= o.crawl_steps {
-                        let (steps, from) = crawl;
+                    if o.crawl_attempts > 0 && crawl.0 >= o.crawl_attempts {
+                        let (attempts, from) = crawl;
                         crawl.0 = 0;
                         if let Some(&r) = o.rescues.get(next_rescue) {
                             // As after a failure at the minimum increment (below).
@@ -1638,7 +1640,7 @@ impl QuasiStaticSolver {
                         return Err(QuasiStaticError::Crawl {
                             step: self.step,
                             gauge_mm: self.tau,
-                            steps,
+                            attempts,
                             advance_mm: (self.tau - from).abs(),
                         });
                     }
@@ -1646,6 +1648,12 @@ impl QuasiStaticSolver {
                 Err(rel) => {
                     self.stats.cuts += 1;
                     consecutive_cuts += 1;
+                    if step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12) {
+                        if crawl.0 == 0 {
+                            crawl.1 = tau_before;
+                        }
+                        crawl.0 += 1;
+                    }
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12)
                         && let Some(&r) = o.rescues.get(next_rescue)
                     {

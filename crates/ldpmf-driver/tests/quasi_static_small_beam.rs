@@ -394,30 +394,32 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
 
 #[test]
 fn quasi_static_crawl_uses_the_rescues_then_stops() {
-    // Every increment at the minimum (min = initial = max): each converged step counts toward
-    // a crawl, so after `crawl_steps` steps the next rescue starts, and with none left the run
-    // stops with Crawl, the converged state kept.
+    // Every increment at the minimum (min = initial = max): each attempt counts toward a
+    // crawl, so after `crawl_attempts` of them the next rescue starts, and with none left the
+    // run stops with Crawl, the converged state kept.
     let attempt = |rescues: Vec<Rescue>| {
         let mut b = beam();
         let o = QuasiStaticOptions {
             initial_increment_mm: 1e-4,
             max_increment_mm: 1e-4,
             min_increment_mm: 1e-4,
-            crawl_steps: 3,
+            crawl_attempts: 3,
             rescues,
             ..options(&b, 0.01)
         };
         let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
         let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
         let QuasiStaticError::Crawl {
-            steps, advance_mm, ..
+            attempts,
+            advance_mm,
+            ..
         } = err
         else {
             panic!("{err}")
         };
-        assert_eq!(steps, 3);
+        assert_eq!(attempts, 3);
         assert!((advance_mm - 3e-4).abs() < 1e-12, "{advance_mm}");
-        assert!(err.to_string().contains("crawl_steps"), "{err}");
+        assert!(err.to_string().contains("crawl_attempts"), "{err}");
         (solver.stats(), solver.control_value())
     };
     let (none, at) = attempt(Vec::new());
