@@ -489,7 +489,7 @@ pub enum QuasiStaticError {
     /// A crawl ([`QuasiStaticOptions::crawl_attempts`]) with no rescue left.
     #[error(
         "stalled after step {step}: {attempts} step attempts in a row with increments of at most \
-         {CRAWL_INCREMENT_FACTOR} x min_increment_mm moved the control gauge by {advance_mm:e} mm \
+         {CRAWL_INCREMENT_FACTOR} x min_increment_mm moved the control gauge by {advance_mm:.3e} mm \
          in all, to {gauge_mm:.6} mm: the iteration creeps through a non-smooth point; the \
          system holds the last converged state. Try another seed or iteration path (rescues), a \
          larger crawl_attempts, or crawl_attempts: 0 to creep on"
