@@ -62,13 +62,14 @@
 //! the f32 factor and not with the f64 one, or with one ordering and not another. So a step
 //! that fails at the minimum increment is not the end of the run: the solver changes the
 //! iteration path (next rescue of the list, on top of the earlier ones), resets the increment
-//! and retries from the same committed state; after [`RESCUE_SPAN_STEPS`] converged steps the
-//! user's options return. Counted in [`SolverStats::rescues`] and
+//! and retries from the same committed state; after [`RESCUE_SPAN_STEPS`] converged steps
+//! (beyond the crawl range: [`QuasiStaticOptions::crawl_attempts`]) the user's options return. Counted in [`SolverStats::rescues`] and
 //! [`SolverStats::rescued_steps`]; the run stops only when the list is exhausted.
 //!
-//! **Determinism.** All sums run in a fixed order; faer's own parallelism is set to sequential
-//! for the factorization and solves, so that the results have the same bits for any number
-//! of rayon threads.
+//! **Determinism.** All sums run in a fixed order; faer's global parallelism is sequential and
+//! the triangular solves run sequentially; the numeric factorizations use the rayon pool's
+//! threads, where faer splits the dense supernode updates by output blocks (each entry summed in
+//! the same order), so the results have the same bits for any number of rayon threads.
 
 use std::time::Instant;
 
@@ -195,7 +196,8 @@ pub struct QuasiStaticOptions {
     pub crawl_attempts: usize,
     /// What to change, in this order, when a step fails at the minimum increment, before the
     /// run stops (module doc, "Rescue"): each rescue retries the step from the committed state
-    /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps. Empty:
+    /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps beyond the
+    /// crawl range ([`CRAWL_INCREMENT_FACTOR`] × `min_increment_mm`). Empty:
     /// stop at the first such failure.
     pub rescues: Vec<Rescue>,
 }
@@ -204,7 +206,7 @@ pub struct QuasiStaticOptions {
 /// ([`QuasiStaticOptions::crawl_attempts`]).
 pub const CRAWL_INCREMENT_FACTOR: f64 = 10.0;
 
-/// Converged steps a rescue holds before the user's options return.
+/// Converged steps beyond the crawl range a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
 
 /// A change of the iteration path for a step that failed at the minimum increment
@@ -1478,8 +1480,14 @@ impl QuasiStaticSolver {
         Ok(())
     }
 
-    /// Applies rescue `r` (on top of the earlier ones of the same failure).
-    fn start_rescue(&mut self, r: Rescue) {
+    /// Applies rescue `r`, the `k`-th of the list, after `cause` (on top of the earlier ones of
+    /// the same failure); the preconditioner is refactored at the next correction.
+    fn start_rescue(&mut self, r: Rescue, k: usize, cause: &str) {
+        self.stats.rescues += 1;
+        self.refactor_pending = true;
+        if self.options.trace {
+            eprintln!("  rescue {k} after {cause} at {:.6}: {r:?}", self.tau);
+        }
         match r {
             Rescue::OtherPrecision => {
                 let p = match self.factor.precision() {
@@ -1566,6 +1574,17 @@ impl QuasiStaticSolver {
                     });
                 }
             }
+            // Attempts within the crawl range count toward a crawl, whatever their outcome; a
+            // converged step beyond it ends the crawl.
+            let tiny = step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12);
+            if tiny {
+                if crawl.0 == 0 {
+                    crawl.1 = tau_before;
+                }
+                crawl.0 += 1;
+            } else if outcome.is_ok() {
+                crawl.0 = 0;
+            }
             match outcome {
                 Ok((iters, cg, rel)) => {
                     consecutive_cuts = 0;
@@ -1573,7 +1592,9 @@ impl QuasiStaticSolver {
                         rescuing = false;
                         self.stats.rescued_steps += 1;
                     }
-                    if next_rescue > 0 {
+                    // The rescues' span counts steps beyond the crawl range only, so that a
+                    // crawl cannot end a span and start the list again.
+                    if next_rescue > 0 && !tiny {
                         since_rescue += 1;
                         if since_rescue >= RESCUE_SPAN_STEPS {
                             self.end_rescues(&o);
@@ -1609,14 +1630,6 @@ impl QuasiStaticSolver {
                     } else if iters >= o.hard_iterations {
                         inc = (inc * 0.6).max(o.min_increment_mm);
                     }
-                    if step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12) {
-                        if crawl.0 == 0 {
-                            crawl.1 = tau_before;
-                        }
-                        crawl.0 += 1;
-                    } else {
-                        crawl.0 = 0;
-                    }
                     if o.crawl_attempts > 0 && crawl.0 >= o.crawl_attempts {
                         let (attempts, from) = crawl;
                         crawl.0 = 0;
@@ -1624,17 +1637,9 @@ impl QuasiStaticSolver {
                             // As after a failure at the minimum increment (below).
                             next_rescue += 1;
                             since_rescue = 0;
-                            self.start_rescue(r);
-                            self.stats.rescues += 1;
-                            if o.trace {
-                                eprintln!(
-                                    "  rescue {next_rescue} after a crawl at {:.6}: {r:?}",
-                                    self.tau
-                                );
-                            }
+                            self.start_rescue(r, next_rescue, "a crawl");
                             inc = o.initial_increment_mm;
                             consecutive_cuts = 0;
-                            self.refactor_pending = true;
                             continue;
                         }
                         return Err(QuasiStaticError::Crawl {
@@ -1648,12 +1653,6 @@ impl QuasiStaticSolver {
                 Err(rel) => {
                     self.stats.cuts += 1;
                     consecutive_cuts += 1;
-                    if step_inc <= CRAWL_INCREMENT_FACTOR * o.min_increment_mm * (1.0 + 1e-12) {
-                        if crawl.0 == 0 {
-                            crawl.1 = tau_before;
-                        }
-                        crawl.0 += 1;
-                    }
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12)
                         && let Some(&r) = o.rescues.get(next_rescue)
                     {
@@ -1661,14 +1660,9 @@ impl QuasiStaticSolver {
                         next_rescue += 1;
                         since_rescue = 0;
                         rescuing = true;
-                        self.start_rescue(r);
-                        self.stats.rescues += 1;
-                        if o.trace {
-                            eprintln!("  rescue {next_rescue} at {:.6}: {r:?}", self.tau);
-                        }
+                        self.start_rescue(r, next_rescue, "a failure at the minimum increment");
                         inc = o.initial_increment_mm;
                         consecutive_cuts = 0;
-                        self.refactor_pending = true;
                         continue;
                     }
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12) {
