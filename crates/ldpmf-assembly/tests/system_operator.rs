@@ -106,6 +106,36 @@ fn system_block_tangent_product_equals_the_facet_product() {
     assert_eq!(one, two);
 }
 
+/// The elastic base of the blocks (block_tangent.rs, "Elastic base"): with most facets at the
+/// elastic tangent and the others anything, the block product is still the facet product, and
+/// a refill after all facets went back to elastic gives the elastic blocks.
+#[test]
+fn system_block_tangent_with_mostly_elastic_facets_equals_the_facet_product() {
+    let sys = hybrid();
+    let n = sys.n_unknowns();
+    let e = sys.model.elastic_facet_moduli();
+    let elastic = FacetTangent::diagonal(e.normal, e.tangential);
+    let random = random_tangents(sys.model.n_facets(), 23);
+    // Every third facet damaged (a general tangent), the rest elastic.
+    let mixed: Vec<FacetTangent> = random
+        .iter()
+        .enumerate()
+        .map(|(f, t)| if f % 3 == 0 { *t } else { elastic })
+        .collect();
+    let mut blocks = BlockTangent::new(&sys.model);
+    assert_eq!(blocks.elastic_tangent(), &elastic);
+    let mut op = StiffnessOperator::new(&sys);
+    let x = pseudo_random(n, 5);
+    for tangents in [&mixed, &vec![elastic; sys.model.n_facets()], &mixed] {
+        blocks.fill(&sys.model, tangents).unwrap();
+        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+        op.apply_tangent(&sys, tangents, &x, 0.2, &mut a).unwrap();
+        op.apply_blocks(&sys, &blocks, &x, 0.2, &mut b).unwrap();
+        let d = rel_diff(&b, &a);
+        assert!(d < 1e-12, "block product vs facet product: {d:e}");
+    }
+}
+
 #[test]
 fn system_residual_is_the_elastic_stiffness_for_small_displacements() {
     let mut sys = hybrid();

@@ -15,12 +15,19 @@
 //! K_nm ≠ K_mnᵀ). Filling runs in parallel over the rows; each row sums its facets in the
 //! order of [`crate::model::NodeFacets`], so the blocks — and every product — are the same bits
 //! for any number of threads. Filling allocates nothing.
+//!
+//! **Elastic base.** Most facets of a run stay elastic (D_f = D_el = diag(E0, αE0, αE0), the
+//! tangent [`crate::system::trial_tangents_into`] gives them exactly). The blocks of D_el on
+//! every facet are summed once, in [`BlockTangent::new`]; a fill copies them and adds
+//! A ℓ B_nᵀ (D_f − D_el) B_m for the facets whose tangent differs from D_el (bitwise), so its
+//! cost follows the damaged facets, not the mesh. The sum is the same matrix (a different
+//! rounding of it).
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector6};
 use rayon::prelude::*;
 
 use crate::kinematics::BMatrix;
-use crate::model::Model;
+use crate::model::{Model, NodeFacetEntry};
 
 use super::SystemError;
 use super::tangent::FacetTangent;
@@ -34,6 +41,8 @@ struct Row {
     /// Column nodes, ascending (the node itself included).
     cols: Vec<u32>,
     blocks: Vec<Matrix6<f64>>,
+    /// The blocks with the elastic tangent on every facet (module doc, "Elastic base").
+    elastic: Vec<Matrix6<f64>>,
     /// Index in `cols` of the node itself.
     diag: usize,
     /// For each of the node's facets (order of `NodeFacets::of`): index in `cols` of the
@@ -45,10 +54,12 @@ struct Row {
 #[derive(Debug, Clone)]
 pub struct BlockTangent {
     rows: Vec<Row>,
+    /// The elastic facet tangent diag(E0, αE0, αE0), MPa, of the model's matrix law.
+    elastic: FacetTangent,
 }
 
 impl BlockTangent {
-    /// The block structure of `model` (blocks zero).
+    /// The block structure of `model` (blocks zero) and its elastic base (module doc).
     pub fn new(model: &Model) -> Self {
         let fa = &model.facets;
         let rows = (0..model.n_nodes())
@@ -67,12 +78,30 @@ impl BlockTangent {
                 Row {
                     diag: find(n as u32),
                     blocks: vec![Matrix6::zeros(); cols.len()],
+                    elastic: vec![Matrix6::zeros(); cols.len()],
                     other,
                     cols,
                 }
             })
             .collect();
-        Self { rows }
+        let p = &model.params;
+        let mut out = Self {
+            rows,
+            elastic: FacetTangent::diagonal(p.e0, p.e_t()),
+        };
+        let d_el = out.elastic.stress_per_strain;
+        out.rows
+            .par_iter_mut()
+            .with_min_len(NODE_CHUNK)
+            .enumerate()
+            .for_each(|(n, row)| {
+                let mut base = std::mem::take(&mut row.elastic);
+                for (e, &other) in model.node_facets.of(n).iter().zip(&row.other) {
+                    add_facet(model, e, &d_el, row.diag, other as usize, &mut base);
+                }
+                row.elastic = base;
+            });
+        out
     }
 
     /// Number of stored 6×6 blocks.
@@ -95,29 +124,34 @@ impl BlockTangent {
                 expected: model.n_facets(),
             });
         }
-        let fa = &model.facets;
         let nf = &model.node_facets;
+        let d_el = self.elastic.stress_per_strain;
         self.rows
             .par_iter_mut()
             .with_min_len(NODE_CHUNK)
             .enumerate()
             .for_each(|(n, row)| {
-                row.blocks.iter_mut().for_each(|b| *b = Matrix6::zeros());
+                row.blocks.copy_from_slice(&row.elastic);
                 for (e, &other) in nf.of(n).iter().zip(&row.other) {
-                    let f = e.facet as usize;
-                    let b = BMatrix::new(&fa.geometry[f]);
-                    let (b_n, b_o) = if e.is_j {
-                        (b.node_j, b.node_i)
-                    } else {
-                        (b.node_i, b.node_j)
-                    };
-                    // A ℓ B_nᵀ D: 6×3.
-                    let bt_d = b_n.transpose() * tangents[f].stress_per_strain * fa.volume[f];
-                    row.blocks[row.diag] += bt_d * b_n;
-                    row.blocks[other as usize] += bt_d * b_o;
+                    let d = &tangents[e.facet as usize].stress_per_strain;
+                    if *d != d_el {
+                        add_facet(
+                            model,
+                            e,
+                            &(d - d_el),
+                            row.diag,
+                            other as usize,
+                            &mut row.blocks,
+                        );
+                    }
                 }
             });
         Ok(())
+    }
+
+    /// The elastic facet tangent the base was summed with (module doc), MPa.
+    pub fn elastic_tangent(&self) -> &FacetTangent {
+        &self.elastic
     }
 
     /// y = K z for the LDPM DOFs (6 per node, [u; θ]): `z` and `y` hold at least 6 × nodes
@@ -137,4 +171,28 @@ impl BlockTangent {
                 out.copy_from_slice(acc.as_slice());
             });
     }
+}
+
+/// Adds facet `e`'s part A ℓ B_nᵀ D B_{n,m} to a row's blocks: `diag` and `other` index the
+/// row's own node and the facet's other node in `blocks` (module doc).
+#[inline]
+fn add_facet(
+    model: &Model,
+    e: &NodeFacetEntry,
+    d: &Matrix3<f64>,
+    diag: usize,
+    other: usize,
+    blocks: &mut [Matrix6<f64>],
+) {
+    let f = e.facet as usize;
+    let b = BMatrix::new(&model.facets.geometry[f]);
+    let (b_n, b_o) = if e.is_j {
+        (b.node_j, b.node_i)
+    } else {
+        (b.node_i, b.node_j)
+    };
+    // A ℓ B_nᵀ D: 6×3.
+    let bt_d = b_n.transpose() * d * model.facets.volume[f];
+    blocks[diag] += bt_d * b_n;
+    blocks[other] += bt_d * b_o;
 }
