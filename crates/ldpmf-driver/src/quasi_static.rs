@@ -63,8 +63,13 @@
 //! that fails at the minimum increment is not the end of the run: the solver changes the
 //! iteration path (next rescue of the list, on top of the earlier ones), resets the increment
 //! and retries from the same committed state; after [`RESCUE_SPAN_STEPS`] converged steps
-//! (beyond the crawl range: [`QuasiStaticOptions::crawl_attempts`]) the user's options return. Counted in [`SolverStats::rescues`] and
-//! [`SolverStats::rescued_steps`]; the run stops only when the list is exhausted.
+//! (beyond the crawl range: [`QuasiStaticOptions::crawl_attempts`]) the user's options return.
+//! Counted in [`SolverStats::rescues`] and [`SolverStats::rescued_steps`]; the run stops only
+//! when the list is exhausted. A step that spends its
+//! [`QuasiStaticOptions::step_krylov_budget`] over its cut attempts counts as failed at the
+//! minimum increment too: on a large specimen a cut cascade down to the minimum increment costs
+//! many minutes and, in the runs measured, a stall was passed by a rescue, not by a smaller
+//! increment (docs/design/quasi-static.md, "Step budget").
 //!
 //! **Determinism.** All sums run in a fixed order; faer's global parallelism is sequential and
 //! the triangular solves run sequentially; the numeric factorizations use the rayon pool's
@@ -194,6 +199,13 @@ pub struct QuasiStaticOptions {
     /// a failure at the minimum increment: the next rescue, else the run stops with
     /// [`QuasiStaticError::Crawl`], the last converged state kept. 0: creep on.
     pub crawl_attempts: usize,
+    /// Krylov iterations (the bulk of the work: each is a tangent product and a
+    /// preconditioner solve) one step may spend over all its attempts (the first and its cuts)
+    /// before it counts as failed at the minimum increment: the next rescue starts (with a
+    /// budget of its own), else the run stops with [`QuasiStaticError::StepBudget`], the last
+    /// converged state kept. A count, not a time: the same run stops at the same place on any
+    /// machine. 0: no budget (cut down to `min_increment_mm`).
+    pub step_krylov_budget: usize,
     /// What to change, in this order, when a step fails at the minimum increment, before the
     /// run stops (module doc, "Rescue"): each rescue retries the step from the committed state
     /// on another iteration path and holds for [`RESCUE_SPAN_STEPS`] converged steps beyond the
@@ -205,6 +217,12 @@ pub struct QuasiStaticOptions {
 /// Increments up to this multiple of `min_increment_mm` count toward a crawl
 /// ([`QuasiStaticOptions::crawl_attempts`]).
 pub const CRAWL_INCREMENT_FACTOR: f64 = 10.0;
+
+/// Default [`QuasiStaticOptions::step_krylov_budget`]: 10–30 times what a converged step
+/// spends on average in the measured runs (74 on the cross-code TPB, 88 on the EN 14651 SF-20
+/// beam, 167 on the 600 mm round panel); a stall on that panel spent about 4 600 per try of its
+/// cut cascade (docs/design/quasi-static.md, "Step budget").
+pub const DEFAULT_STEP_KRYLOV_BUDGET: usize = 2000;
 
 /// Converged steps beyond the crawl range a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
@@ -293,6 +311,7 @@ impl Default for QuasiStaticOptions {
             condense_end_zones: true,
             block_tangent: true,
             crawl_attempts: 30,
+            step_krylov_budget: DEFAULT_STEP_KRYLOV_BUDGET,
             rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
@@ -487,6 +506,29 @@ pub enum QuasiStaticError {
         residual: f64,
         /// Its tolerance.
         tolerance: f64,
+    },
+    /// A step used up its Krylov iterations ([`QuasiStaticOptions::step_krylov_budget`]) with
+    /// no rescue left.
+    #[error(
+        "no convergence at step {step}: {krylov_iterations} Krylov iterations over its attempts \
+         from control gauge {gauge_mm:.6} mm (the last towards {target_mm:.6} mm, increment \
+         {increment_mm:e} mm, residual {residual:e}) used up step_krylov_budget; the system \
+         holds the last converged state. Try a larger step_krylov_budget (0: none), another \
+         seed, or a larger acceptance_tolerance"
+    )]
+    StepBudget {
+        /// Step number (1-based).
+        step: usize,
+        /// Gauge at the last converged state, mm.
+        gauge_mm: f64,
+        /// Gauge value of the last attempt, mm.
+        target_mm: f64,
+        /// Increment of the last attempt, mm.
+        increment_mm: f64,
+        /// Krylov iterations spent on the step (the last try; each rescue has its own budget).
+        krylov_iterations: usize,
+        /// Relative residual at the end of the last attempt.
+        residual: f64,
     },
     /// A crawl ([`QuasiStaticOptions::crawl_attempts`]) with no rescue left.
     #[error(
@@ -1532,6 +1574,8 @@ impl QuasiStaticSolver {
         let mut rescuing = false;
         // The current crawl: its attempts and the committed gauge at its start.
         let mut crawl = (0usize, self.tau);
+        // Krylov iterations counted when the current step's budget started.
+        let mut budget_start = self.stats.cg_iterations;
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -1588,6 +1632,7 @@ impl QuasiStaticSolver {
             match outcome {
                 Ok((iters, cg, rel)) => {
                     consecutive_cuts = 0;
+                    budget_start = self.stats.cg_iterations;
                     if rescuing {
                         rescuing = false;
                         self.stats.rescued_steps += 1;
@@ -1640,6 +1685,7 @@ impl QuasiStaticSolver {
                             self.start_rescue(r, next_rescue, "a crawl");
                             inc = o.initial_increment_mm;
                             consecutive_cuts = 0;
+                            budget_start = self.stats.cg_iterations;
                             continue;
                         }
                         return Err(QuasiStaticError::Crawl {
@@ -1653,17 +1699,36 @@ impl QuasiStaticSolver {
                 Err(rel) => {
                     self.stats.cuts += 1;
                     consecutive_cuts += 1;
-                    if step_inc <= o.min_increment_mm * (1.0 + 1e-12)
+                    let spent = self.stats.cg_iterations - budget_start;
+                    let over_budget = o.step_krylov_budget > 0 && spent >= o.step_krylov_budget;
+                    if (over_budget || step_inc <= o.min_increment_mm * (1.0 + 1e-12))
                         && let Some(&r) = o.rescues.get(next_rescue)
                     {
                         // Another iteration path from the same committed state (module doc).
                         next_rescue += 1;
                         since_rescue = 0;
                         rescuing = true;
-                        self.start_rescue(r, next_rescue, "a failure at the minimum increment");
+                        let cause = if over_budget {
+                            "the step's Krylov budget used up"
+                        } else {
+                            "a failure at the minimum increment"
+                        };
+                        self.start_rescue(r, next_rescue, cause);
                         inc = o.initial_increment_mm;
                         consecutive_cuts = 0;
+                        budget_start = self.stats.cg_iterations;
                         continue;
+                    }
+                    if over_budget {
+                        self.show_committed(sys)?;
+                        return Err(QuasiStaticError::StepBudget {
+                            step: self.step + 1,
+                            gauge_mm: self.tau,
+                            target_mm: tau,
+                            increment_mm: step_inc,
+                            krylov_iterations: spent,
+                            residual: rel,
+                        });
                     }
                     if step_inc <= o.min_increment_mm * (1.0 + 1e-12) {
                         self.show_committed(sys)?;

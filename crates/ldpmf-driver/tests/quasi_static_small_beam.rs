@@ -393,6 +393,53 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
 }
 
 #[test]
+fn quasi_static_step_budget_uses_the_rescues_then_stops() {
+    // A tolerance no step can meet and a minimum increment far below the first: without a
+    // budget the step is cut ten times. With `step_krylov_budget: 1` the first attempt (two
+    // corrections, at least one Krylov iteration each) uses it up: each try ends there, the
+    // next rescue starts, and with none left the run stops with StepBudget, the committed
+    // state kept.
+    let attempt = |rescues: Vec<Rescue>, budget: usize| {
+        let mut b = beam();
+        let o = QuasiStaticOptions {
+            tolerance: 1e-15,
+            acceptance_tolerance: 1e-15,
+            max_iterations: 2,
+            initial_increment_mm: 0.001,
+            min_increment_mm: 0.001 / 1024.0,
+            step_krylov_budget: budget,
+            rescues,
+            ..options(&b, 0.01)
+        };
+        let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
+        let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
+        assert_eq!(solver.control_value(), 0.0, "the committed state is kept");
+        (err, solver.stats())
+    };
+    let (err, none) = attempt(Vec::new(), 1);
+    let QuasiStaticError::StepBudget {
+        krylov_iterations, ..
+    } = err
+    else {
+        panic!("{err}")
+    };
+    assert_eq!(krylov_iterations, none.cg_iterations);
+    assert!(krylov_iterations >= 2, "{krylov_iterations}");
+    assert!(err.to_string().contains("step_krylov_budget"), "{err}");
+    assert_eq!((none.rescues, none.cuts, none.iterations), (0, 1, 2));
+    let (err, two) = attempt(vec![Rescue::OtherPrecision, Rescue::NoExtrapolation], 1);
+    assert!(matches!(err, QuasiStaticError::StepBudget { .. }), "{err}");
+    assert_eq!((two.rescues, two.cuts, two.iterations), (2, 3, 6));
+    // No budget: cut down to the minimum increment (0.001 / 2^10: eleven attempts).
+    let (err, off) = attempt(Vec::new(), 0);
+    assert!(
+        matches!(err, QuasiStaticError::NoConvergence { .. }),
+        "{err}"
+    );
+    assert_eq!(off.cuts, 11);
+}
+
+#[test]
 fn quasi_static_crawl_uses_the_rescues_then_stops() {
     // Every increment at the minimum (min = initial = max): each attempt counts toward a
     // crawl, so after `crawl_attempts` of them the next rescue starts, and with none left the
