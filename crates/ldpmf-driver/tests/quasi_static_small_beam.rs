@@ -359,30 +359,41 @@ fn quasi_static_small_fiber_beam_to_cmod_0_2_with_the_fiber_tangent() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// Runs the small beam with a tolerance no step can meet (two corrections per attempt, the
+/// first increment 0.001 mm), the other options from `adjust`; returns the error the run
+/// stopped with and the statistics, after checking that the committed state is kept.
+fn run_never_converging(
+    adjust: impl FnOnce(QuasiStaticOptions) -> QuasiStaticOptions,
+) -> (QuasiStaticError, ldpmf_driver::quasi_static::SolverStats) {
+    let mut b = beam();
+    let o = adjust(QuasiStaticOptions {
+        tolerance: 1e-15,
+        acceptance_tolerance: 1e-15,
+        max_iterations: 2,
+        initial_increment_mm: 0.001,
+        ..options(&b, 0.01)
+    });
+    let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
+    let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
+    assert_eq!(solver.control_value(), 0.0, "the committed state is kept");
+    (err, solver.stats())
+}
+
 #[test]
 fn quasi_static_rescues_are_tried_before_the_run_stops() {
-    // A tolerance no step can meet: every attempt fails, so the run must use each rescue of
-    // the list once (each resets the increment and retries from the committed state) and
-    // then stop with NoConvergence, the committed state kept.
+    // Every attempt fails, so the run must use each rescue of the list once (each resets the
+    // increment and retries from the committed state) and then stop with NoConvergence.
     let attempt = |rescues: Vec<Rescue>| {
-        let mut b = beam();
-        let o = QuasiStaticOptions {
-            tolerance: 1e-15,
-            acceptance_tolerance: 1e-15,
-            max_iterations: 2,
-            initial_increment_mm: 0.001,
+        let (err, stats) = run_never_converging(|o| QuasiStaticOptions {
             min_increment_mm: 0.0005,
             rescues,
-            ..options(&b, 0.01)
-        };
-        let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
-        let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
+            ..o
+        });
         assert!(
             matches!(err, QuasiStaticError::NoConvergence { .. }),
             "{err}"
         );
-        assert_eq!(solver.control_value(), 0.0, "the committed state is kept");
-        solver.stats()
+        stats
     };
     let none = attempt(Vec::new());
     assert_eq!((none.rescues, none.cuts), (0, 2));
@@ -394,27 +405,18 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
 
 #[test]
 fn quasi_static_step_budget_uses_the_rescues_then_stops() {
-    // A tolerance no step can meet and a minimum increment far below the first: without a
-    // budget the step is cut ten times. With `step_krylov_budget: 1` the first attempt (two
+    // No step converges (`run_never_converging`) and the minimum increment is far below the
+    // first: without a budget the step is cut ten times. With `step_krylov_budget: 1` the first attempt (two
     // corrections, at least one Krylov iteration each) uses it up: each try ends there, the
     // next rescue starts, and with none left the run stops with StepBudget, the committed
     // state kept.
     let attempt = |rescues: Vec<Rescue>, budget: usize| {
-        let mut b = beam();
-        let o = QuasiStaticOptions {
-            tolerance: 1e-15,
-            acceptance_tolerance: 1e-15,
-            max_iterations: 2,
-            initial_increment_mm: 0.001,
+        run_never_converging(|o| QuasiStaticOptions {
             min_increment_mm: 0.001 / 1024.0,
             step_krylov_budget: budget,
             rescues,
-            ..options(&b, 0.01)
-        };
-        let mut solver = QuasiStaticSolver::new(&b.system, o).unwrap();
-        let err = solver.run(&mut b.system, |_, _| {}).unwrap_err();
-        assert_eq!(solver.control_value(), 0.0, "the committed state is kept");
-        (err, solver.stats())
+            ..o
+        })
     };
     let (err, none) = attempt(Vec::new(), 1);
     let QuasiStaticError::StepBudget {
