@@ -95,11 +95,9 @@ impl BlockTangent {
             .with_min_len(NODE_CHUNK)
             .enumerate()
             .for_each(|(n, row)| {
-                let mut base = std::mem::take(&mut row.elastic);
                 for (e, &other) in model.node_facets.of(n).iter().zip(&row.other) {
-                    add_facet(model, e, &d_el, row.diag, other as usize, &mut base);
+                    add_facet(model, e, &d_el, row.diag, other as usize, &mut row.elastic);
                 }
-                row.elastic = base;
             });
         out
     }
