@@ -618,7 +618,8 @@ impl ExplicitSystemSolver {
         let lambda_n = self.history.value(self.time);
         let lambda_next = self.history.value(self.time + dt);
         let reaction = sys.trial_residual(&self.q, lambda_n, &mut self.residual)?;
-        sys.model.commit();
+        // Nothing reads the facets' trial states before the next step's sweep rewrites them.
+        sys.model.commit_discarding_trial();
         // Accelerations a = −M⁻¹ r.
         for ((a, r), im) in self
             .accel

@@ -15,12 +15,13 @@
 //!
 //! Determinism: the sweep is parallel over facets (rayon) and writes each facet's loads on its
 //! two nodes into a per-facet buffer; a second parallel pass sums, for every node, the loads of
-//! its facets in ascending facet order (a CSR node → facet list built once). The result has the
-//! same bits for any number of threads.
+//! its facets in ascending facet order (a CSR node → facet list built once, [`NodeFacets`]).
+//! The result has the same bits for any number of threads.
 
 pub mod dofs;
 pub mod facets;
 pub mod fibers;
+pub mod incidence;
 pub mod mass;
 pub mod stiffness;
 pub mod sweep;
@@ -37,6 +38,7 @@ use crate::tetrahedron::{Tetrahedron, TetrahedronError};
 pub use dofs::{DOFS_PER_NODE, Dof, dof_index};
 pub use facets::{FacetArrays, FacetStates};
 pub use fibers::{CrossingResponse, FiberBridging, FiberBridgingError};
+pub use incidence::{NodeFacetEntry, NodeFacets};
 
 /// Errors building or running a [`Model`].
 #[derive(Debug, thiserror::Error)]
@@ -162,67 +164,6 @@ pub enum ModelError {
         /// Entries expected.
         expected: usize,
     },
-}
-
-/// Node → facet incidence in CSR form: the facets of node `n` are
-/// `entries[offsets[n]..offsets[n + 1]]`, ascending by facet, each with the side of the facet
-/// the node is on.
-#[derive(Debug, Clone)]
-pub struct NodeFacets {
-    /// Start of each node's entries; length nodes + 1.
-    pub offsets: Vec<u32>,
-    /// (facet index, node is J) pairs.
-    pub entries: Vec<NodeFacetEntry>,
-}
-
-/// One entry of [`NodeFacets`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct NodeFacetEntry {
-    /// Facet index.
-    pub facet: u32,
-    /// True when the node is the facet's node J, false for node I.
-    pub is_j: bool,
-}
-
-impl NodeFacets {
-    /// Builds the incidence of `n_nodes` nodes from the facets' node pairs.
-    pub fn new(n_nodes: usize, node_i: &[u32], node_j: &[u32]) -> Self {
-        let mut count = vec![0u32; n_nodes + 1];
-        for (&i, &j) in node_i.iter().zip(node_j) {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n_nodes {
-            count[k + 1] += count[k];
-        }
-        let offsets = count.clone();
-        let mut fill = count;
-        let mut entries = vec![
-            NodeFacetEntry {
-                facet: 0,
-                is_j: false
-            };
-            2 * node_i.len()
-        ];
-        // Facets visited in ascending order, so every node's list is ascending.
-        for (f, (&i, &j)) in node_i.iter().zip(node_j).enumerate() {
-            for (node, is_j) in [(i, false), (j, true)] {
-                let slot = &mut fill[node as usize];
-                entries[*slot as usize] = NodeFacetEntry {
-                    facet: f as u32,
-                    is_j,
-                };
-                *slot += 1;
-            }
-        }
-        Self { offsets, entries }
-    }
-
-    /// Entries of node `n`.
-    #[inline]
-    pub fn of(&self, n: usize) -> &[NodeFacetEntry] {
-        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
-    }
 }
 
 /// The assembled model (module doc).

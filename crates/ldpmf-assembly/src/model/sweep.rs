@@ -29,8 +29,6 @@ use super::{Model, ModelError};
 
 /// Facets per rayon task (large enough to amortize scheduling, small enough to balance).
 const FACET_CHUNK: usize = 4096;
-/// Nodes per rayon task in the gather.
-const NODE_CHUNK: usize = 512;
 /// Tetrahedra per rayon task.
 const TET_CHUNK: usize = 2048;
 
@@ -138,20 +136,8 @@ impl Model {
                 &mut self.buffers.facet_loads,
             )?;
         }
-        // 3. Gather per node in ascending facet order (deterministic).
-        let nf = &self.node_facets;
-        let fl = &self.buffers.facet_loads;
-        out.par_iter_mut()
-            .with_min_len(NODE_CHUNK)
-            .enumerate()
-            .for_each(|(n, o)| {
-                let mut acc = NodeLoad::ZERO;
-                for e in nf.of(n) {
-                    let l = &fl[e.facet as usize];
-                    acc += if e.is_j { l.node_j } else { l.node_i };
-                }
-                *o = acc;
-            });
+        // 3. Gather per node in ascending facet order (deterministic; incidence.rs).
+        self.node_facets.gather(&self.buffers.facet_loads, out);
         Ok(())
     }
 
@@ -187,15 +173,19 @@ impl Model {
         out: &mut [NodeLoad],
     ) -> Result<(), ModelError> {
         self.trial_forces(u, out)?;
-        self.commit_fast();
+        self.commit_discarding_trial();
         Ok(())
     }
 
-    /// Commit without restoring the facets' `trial` (the next sweep overwrites every trial
-    /// state anyway). The fiber crossings are committed in full (trial = committed after it),
-    /// so that [`Model::add_fiber_secant_moduli`] always sees the committed crossings after a
-    /// commit; they are few, the copy costs nothing measurable.
-    fn commit_fast(&mut self) {
+    /// Accepts the last trial without restoring the facets' trial states: afterwards they hold
+    /// stale values until the next [`Model::trial_forces`], which overwrites every one of them
+    /// (the explicit solvers' commit: it saves copying every facet state once per step, 8 %
+    /// of an explicit TPB step, docs/performance.md). Use [`Model::commit`] when anything
+    /// reads the trial states (secant or tangent moduli) before the next trial. The fiber
+    /// crossings are committed in full (trial = committed after it), so that
+    /// [`Model::add_fiber_secant_moduli`] always sees the committed crossings after a commit;
+    /// they are few, the copy costs nothing measurable.
+    pub fn commit_discarding_trial(&mut self) {
         std::mem::swap(&mut self.states.committed, &mut self.states.trial);
         if let Some(f) = self.fibers.as_mut() {
             f.commit();

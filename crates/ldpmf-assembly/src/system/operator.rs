@@ -34,6 +34,7 @@ pub struct StiffnessOperator {
     z: Vec<f64>,
     fz: Vec<f64>,
     facet_loads: Vec<FacetNodalLoads>,
+    node_loads: Vec<NodeLoad>,
     u_fe: Vec<Vector3<f64>>,
     f_fe: Vec<Vector3<f64>>,
     fe_workspace: Option<crate::fe::FeWorkspace>,
@@ -48,6 +49,7 @@ impl StiffnessOperator {
             z: vec![0.0; nz],
             fz: vec![0.0; nz],
             facet_loads: vec![FacetNodalLoads::default(); sys.model.n_facets()],
+            node_loads: vec![NodeLoad::ZERO; sys.model.n_nodes()],
             u_fe: vec![Vector3::zeros(); n_fe],
             f_fe: vec![Vector3::zeros(); n_fe],
             fe_workspace: sys.end_zones.as_ref().map(|e| e.mesh.workspace()),
@@ -116,21 +118,17 @@ impl StiffnessOperator {
                 let e = facet_strain(g, &node(fa.node_i[f]), &node(fa.node_j[f]));
                 *out = nodal_loads(g, &stress_of(f, &e));
             });
-        let nf = &model.node_facets;
-        let fl = &self.facet_loads;
-        let n_ldpm = model.n_nodes();
-        self.fz[..6 * n_ldpm]
+        model
+            .node_facets
+            .gather(&self.facet_loads, &mut self.node_loads);
+        let nl = &self.node_loads;
+        self.fz[..6 * model.n_nodes()]
             .par_chunks_mut(6)
             .with_min_len(NODE_CHUNK)
-            .enumerate()
-            .for_each(|(n, o)| {
-                let mut acc = NodeLoad::ZERO;
-                for e in nf.of(n) {
-                    let l = &fl[e.facet as usize];
-                    acc += if e.is_j { l.node_j } else { l.node_i };
-                }
-                o[..3].copy_from_slice(acc.force.as_slice());
-                o[3..].copy_from_slice(acc.moment.as_slice());
+            .zip(nl.par_iter())
+            .for_each(|(o, l)| {
+                o[..3].copy_from_slice(l.force.as_slice());
+                o[3..].copy_from_slice(l.moment.as_slice());
             });
         self.fe_and_transpose(sys, y)
     }
