@@ -2,8 +2,8 @@
 //! recursive coordinate bisection, George 1973): on the shared hybrid LDPM + FE cube with a
 //! rigid loading plate (`system::fixtures::hybrid_cube`) the result is a permutation of the
 //! unknowns, keeps every node's unknowns together with the governing node last, is
-//! deterministic, and gives a Cholesky factor (faer's symbolic analysis) of a size comparable
-//! with faer's approximate minimum degree and far below the natural order; small and
+//! deterministic, and gives a Cholesky factor (faer's symbolic analysis) smaller than the one
+//! of faer's approximate minimum degree and far below the natural order; small and
 //! degenerate systems do not panic.
 
 mod model_common;
@@ -188,16 +188,17 @@ fn nested_dissection_is_deterministic_and_side_independent() {
 
 /// (4): size of the Cholesky factor L (entries of faer's symbolic factor) of the elastic
 /// stiffness of the hybrid cube with the natural order, faer's AMD and nested dissection
-/// (default leaf 24). References: nested dissection and minimum degree are both far below
-/// the natural (banded) order on a 3D mesh (George 1973; Amestoy, Davis and Duff 1996); for
-/// a mesh of this size AMD is typically a little better than geometric ND (module doc).
+/// (default leaf 8). References: nested dissection and minimum degree are both far below
+/// the natural (banded) order on a 3D mesh (George 1973; Amestoy, Davis and Duff 1996).
 /// Measured with faer 0.24 (hybrid cube seed 3: 2726 unknowns, 549 LDPM + 75 FE nodes,
-/// lower-triangle nnz 89 988): natural 4 377 172, AMD 600 898, ND 667 084 (ND/AMD 1.110;
-/// leaf 1: 1.051, leaf 8: 1.057, leaf 64: 1.205). The bound ND <= 1.25 AMD is the acceptance
-/// margin of the ordering (it holds with room); ND <= 0.6 natural (measured 0.152) is a loose
+/// lower-triangle nnz 89 988): natural 4 377 172, AMD 600 898; nested dissection with the
+/// one-sided boundary as separator at the median of the widest axis 667 084 (ND/AMD 1.110),
+/// with the minimum vertex cover of the cut and the best of several cuts (module doc)
+/// 536 098 (0.892; leaf 1: 0.891, leaf 64: 1.101). The bound ND <= AMD holds with an 11 %
+/// margin and fails for the former separator; ND <= 0.6 natural (measured 0.122) is a loose
 /// check that the dissection orders at all. Both sizes are printed.
 #[test]
-fn nested_dissection_factor_is_comparable_with_amd() {
+fn nested_dissection_factor_is_below_amd() {
     let sys = hybrid();
     let k = elastic_lower(&sys);
     let n = k.ncols();
@@ -219,8 +220,8 @@ fn nested_dissection_factor_is_comparable_with_amd() {
         eprintln!("  leaf {leaf}: {e} ({:.3} AMD)", e as f64 / amd as f64);
     }
     assert!(
-        ratio <= 1.25,
-        "nested dissection factor {nd} > 1.25 x AMD {amd} (ratio {ratio:.3})"
+        ratio <= 1.0,
+        "nested dissection factor {nd} > AMD {amd} (ratio {ratio:.3})"
     );
     assert!(
         (nd as f64) <= 0.6 * natural as f64,
