@@ -119,6 +119,20 @@ impl NodeGraph {
     fn neighbours(&self, a: usize) -> &[usize] {
         &self.adjacent[self.offsets[a]..self.offsets[a + 1]]
     }
+
+    /// The nodes of `part` (at least two) sorted along coordinate `axis` (ties by node index:
+    /// deterministic) and the split position that puts `fraction` of them, at least one, on
+    /// each side.
+    fn cut(&self, part: &[usize], axis: usize, fraction: f64) -> (Vec<usize>, usize) {
+        let mut sorted = part.to_vec();
+        sorted.sort_unstable_by(|&a, &b| {
+            self.position[a][axis]
+                .total_cmp(&self.position[b][axis])
+                .then(a.cmp(&b))
+        });
+        let at = ((sorted.len() as f64 * fraction) as usize).clamp(1, sorted.len() - 1);
+        (sorted, at)
+    }
 }
 
 /// Scratch of the dissection: the side of every node in the part being split.
@@ -195,15 +209,7 @@ impl Dissection<'_> {
     /// minimum vertex cover of the edges between them ([`Self::cut_cover`]).
     fn bisect(&mut self, part: &[usize], axis: usize, fraction: f64) -> Bisection {
         let g = self.graph;
-        let mut sorted = part.to_vec();
-        // Deterministic median: ties broken by the node index.
-        sorted.sort_unstable_by(|&a, &b| {
-            g.position[a][axis]
-                .total_cmp(&g.position[b][axis])
-                .then(a.cmp(&b))
-        });
-        // At least one node on each side (a part here has more than `leaf` >= 1 nodes).
-        let at = ((sorted.len() as f64 * fraction) as usize).clamp(1, sorted.len() - 1);
+        let (sorted, at) = g.cut(part, axis, fraction);
         let (first, second) = sorted.split_at(at);
         for &a in first {
             self.side[a] = 1;
@@ -429,6 +435,21 @@ mod tests {
         }
     }
 
+    /// The sorted cut cover of `first` (side 1) against `second` (side 2); the marks are
+    /// cleared afterwards.
+    fn sorted_cover(d: &mut Dissection<'_>, first: &[usize], second: &[usize]) -> Vec<usize> {
+        for &a in first {
+            d.side[a] = 1;
+        }
+        for &b in second {
+            d.side[b] = 2;
+        }
+        let mut cover = d.cut_cover(first, second);
+        cover.sort_unstable();
+        d.side.fill(0);
+        cover
+    }
+
     /// Kőnig's theorem on a complete bipartite cut K(2, 5): the minimum cover is the two
     /// nodes of the small side, whichever half they are in; a matching cut (a perfect
     /// matching of 4 edges) needs 4 nodes.
@@ -444,29 +465,9 @@ mod tests {
         }
         let g = graph((0..7).map(pos).collect(), &edges);
         let mut d = dissection(&g);
-        let (first, second) = (vec![0, 1], vec![2, 3, 4, 5, 6]);
-        for &a in &first {
-            d.side[a] = 1;
-        }
-        for &b in &second {
-            d.side[b] = 2;
-        }
-        let mut cover = d.cut_cover(&first, &second);
-        cover.sort_unstable();
-        assert_eq!(cover, vec![0, 1]);
-        // The same with the small side second.
-        for a in 0..7 {
-            d.side[a] = 0;
-        }
-        for &a in &second {
-            d.side[a] = 1;
-        }
-        for &b in &first {
-            d.side[b] = 2;
-        }
-        let mut cover = d.cut_cover(&second, &first);
-        cover.sort_unstable();
-        assert_eq!(cover, vec![0, 1]);
+        let (small, large) = (vec![0, 1], vec![2, 3, 4, 5, 6]);
+        assert_eq!(sorted_cover(&mut d, &small, &large), vec![0, 1]);
+        assert_eq!(sorted_cover(&mut d, &large, &small), vec![0, 1]);
         assert!(d.local.iter().all(|&l| l == NONE), "scratch restored");
         // A perfect matching cut: 0–4, 1–5, 2–6, 3–7.
         let g = graph(
@@ -474,13 +475,7 @@ mod tests {
             &[(0, 4), (1, 5), (2, 6), (3, 7), (0, 1)],
         );
         let mut d = dissection(&g);
-        for a in 0..4 {
-            d.side[a] = 1;
-        }
-        for b in 4..8 {
-            d.side[b] = 2;
-        }
-        assert_eq!(d.cut_cover(&[0, 1, 2, 3], &[4, 5, 6, 7]).len(), 4);
+        assert_eq!(sorted_cover(&mut d, &[0, 1, 2, 3], &[4, 5, 6, 7]).len(), 4);
     }
 
     /// On a 3D lattice with 26-neighbour coupling (a stand-in for the LDPM stiffness graph):
@@ -557,13 +552,7 @@ mod tests {
                     );
                 }
                 // The one-sided boundaries of the same cut.
-                let mut sorted = part.clone();
-                sorted.sort_unstable_by(|&x, &y| {
-                    g.position[x][axis]
-                        .total_cmp(&g.position[y][axis])
-                        .then(x.cmp(&y))
-                });
-                let at = ((sorted.len() as f64 * fraction) as usize).clamp(1, sorted.len() - 1);
+                let (sorted, at) = g.cut(&part, axis, fraction);
                 let (s1, s2) = sorted.split_at(at);
                 let boundary = |from: &[usize], to: &[usize]| {
                     from.iter()
