@@ -5,7 +5,7 @@
 //! every peer to `docs/verification/`. The TPB (LDPM + FE end zones) runs on the structural
 //! system with `ldpmf_driver::explicit_system` ([`run_tpb`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use ldpmf_driver::explicit::{ExplicitOptions, MassScaling};
 use ldpmf_driver::explicit_system::benchmark::{SystemRunOptions, run as run_system};
@@ -68,6 +68,20 @@ pub struct Args {
     /// smaller of the two, the solver's default), `nd` (nested dissection) or `amd`.
     #[arg(long, default_value = "auto")]
     pub qs_ordering: String,
+}
+
+/// Largest relative difference of the quasi-static TPB peak from our explicit one (issue #6).
+const EXPLICIT_PEAK_TOLERANCE: f64 = 0.02;
+
+/// The value of row (`test`, `quantity`) of a summary CSV, if the file and the row exist.
+fn summary_value(path: &Path, test: &str, quantity: &str) -> Option<f64> {
+    let text = std::fs::read_to_string(path).ok()?;
+    text.lines().skip(1).find_map(|l| {
+        let f: Vec<&str> = l.split(',').collect();
+        (f.len() == 5 && f[0] == test && f[1] == quantity)
+            .then(|| f[4].parse().ok())
+            .flatten()
+    })
 }
 
 fn tolerance(test: TestName) -> f64 {
@@ -759,12 +773,36 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         })
     };
     if let Some(e) = &explicit {
+        // Issue #6: the quasi-static peak within 2 % of our explicit one (raw samples).
         let ep = e.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max);
+        let diff = 100.0 * (peak / ep - 1.0);
+        let verdict = if diff.abs() <= 100.0 * EXPLICIT_PEAK_TOLERANCE {
+            "PASS"
+        } else {
+            failed.push(format!(
+                "{name}: peak {peak:.1} N differs from our explicit peak {ep:.1} N by {diff:+.2} % \
+                 (tolerance {:.0} %; the explicit curve is {}: rerun it with less added mass, \
+                 --target-dt)",
+                100.0 * EXPLICIT_PEAK_TOLERANCE,
+                args.out.join("crosscode-tpb.csv").display()
+            ));
+            "FAIL"
+        };
         println!(
-            "tpb: quasi-static peak {peak:.1} N vs our explicit (raw) peak {ep:.1} N: {:+.2} %",
-            100.0 * (peak / ep - 1.0)
+            "tpb: quasi-static peak {peak:.1} N vs our explicit (raw) peak {ep:.1} N: {diff:+.2} % \
+             -> {verdict}"
         );
         stat("explicit_raw_peak_N", ep);
+        stat("explicit_peak_difference_percent", diff);
+        // The explicit run's wall time as its summary row recorded it (same out folder).
+        if let Some(ew) = summary_value(&summary, "tpb", "wall_s") {
+            println!(
+                "tpb: explicit run {ew:.1} s (recorded), quasi-static {wall:.1} s: {:.1} x",
+                ew / wall
+            );
+            stat("explicit_wall_s", ew);
+            stat("speedup_vs_explicit", ew / wall);
+        }
     }
     let err = history
         .values("energy_error_percent")

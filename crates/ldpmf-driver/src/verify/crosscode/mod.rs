@@ -575,12 +575,13 @@ pub fn verify_dir(root: &Path) -> PathBuf {
 /// target step; the loading times are 10³–10⁴ × the first periods, so inertia stays small.
 /// The TPB is the exception that needs the smaller step: at 2e-6 s (+93 % of the beam's mass,
 /// +943 % on the LDPM block) its load oscillates about ±300 N and the raw peak is 4064 N, 6.7 %
-/// above the peers; at 1e-6 s (+15 %; LDPM +161 %) the peak is 3807 N, inside their band
-/// (docs/verification.md §9).
+/// above the peers; at 1e-6 s (+15 %; LDPM +161 %) the peak is 3807 N, inside their band, but
+/// P(u = 0.5 mm) is 1 % above it; at 5e-7 s (LDPM +0.55 %, 200 000 steps) peak, P(0.5 mm) and
+/// P(1 mm) are all inside (docs/verification.md §9).
 pub fn default_mass_scaling(test: TestName) -> MassScaling {
     match test {
         TestName::UniaxialStrain => MassScaling::TargetStep(4e-6),
-        TestName::Tpb => MassScaling::TargetStep(1e-6),
+        TestName::Tpb => MassScaling::TargetStep(5e-7),
         _ => MassScaling::TargetStep(2e-6),
     }
 }
