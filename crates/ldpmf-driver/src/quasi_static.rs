@@ -137,6 +137,13 @@ pub struct QuasiStaticOptions {
     pub easy_iterations: usize,
     /// Increments are reduced (× 0.6) after a step that took at least this many corrections.
     pub hard_iterations: usize,
+    /// Increments are enlarged (× 1.5) after this many converged steps in a row that neither
+    /// enlarged nor reduced them (corrections between `easy_iterations` and
+    /// `hard_iterations`): past a load drop the corrections per step can stay at 5–11 whatever
+    /// the increment, and the increment of the cut that found the drop then never grows back
+    /// (an 800 mm panel crept 0.0026 mm in 73 steps, docs/design/quasi-static.md, "Step size").
+    /// 0: off.
+    pub steady_steps_to_grow: usize,
     /// The iteration matrix: algorithmic tangent (Newton, GMRES) or secant (CG).
     pub linearization: Linearization,
     /// GMRES restart length.
@@ -224,6 +231,9 @@ pub const CRAWL_INCREMENT_FACTOR: f64 = 10.0;
 /// cut cascade (docs/design/quasi-static.md, "Step budget").
 pub const DEFAULT_STEP_KRYLOV_BUDGET: usize = 2000;
 
+/// Default [`QuasiStaticOptions::steady_steps_to_grow`].
+pub const DEFAULT_STEADY_STEPS_TO_GROW: usize = 5;
+
 /// Converged steps beyond the crawl range a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
 
@@ -294,6 +304,7 @@ impl Default for QuasiStaticOptions {
             max_steps: 100_000,
             easy_iterations: 4,
             hard_iterations: 12,
+            steady_steps_to_grow: DEFAULT_STEADY_STEPS_TO_GROW,
             linearization: Linearization::Tangent,
             gmres_restart: 40,
             line_search_steps: 3,
@@ -1576,6 +1587,8 @@ impl QuasiStaticSolver {
         let mut crawl = (0usize, self.tau);
         // Krylov iterations counted when the current step's budget started.
         let mut budget_start = self.stats.cg_iterations;
+        // Converged steps in a row that left the increment as it was.
+        let mut steady = 0usize;
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -1672,8 +1685,16 @@ impl QuasiStaticSolver {
                     }
                     if iters <= o.easy_iterations {
                         inc = (inc * 1.5).min(o.max_increment_mm);
+                        steady = 0;
                     } else if iters >= o.hard_iterations {
                         inc = (inc * 0.6).max(o.min_increment_mm);
+                        steady = 0;
+                    } else {
+                        steady += 1;
+                        if o.steady_steps_to_grow > 0 && steady >= o.steady_steps_to_grow {
+                            inc = (inc * 1.5).min(o.max_increment_mm);
+                            steady = 0;
+                        }
                     }
                     if o.crawl_attempts > 0 && crawl.0 >= o.crawl_attempts {
                         let (attempts, from) = crawl;
@@ -1697,6 +1718,7 @@ impl QuasiStaticSolver {
                     }
                 }
                 Err(rel) => {
+                    steady = 0;
                     self.stats.cuts += 1;
                     consecutive_cuts += 1;
                     let spent = self.stats.cg_iterations - budget_start;

@@ -481,3 +481,44 @@ fn quasi_static_crawl_uses_the_rescues_then_stops() {
     assert_eq!((one.steps, one.rescues), (6, 1));
     assert!((at - 6e-4).abs() < 1e-12, "{at}");
 }
+
+#[test]
+fn quasi_static_steady_steps_grow_the_increment() {
+    // With growth after easy steps and shrinking after hard ones both switched off
+    // (easy_iterations 0, hard_iterations 1000), the increment grows only by the steady-steps
+    // rule: × 1.5 after every 5 converged steps that left it unchanged; with the rule off it
+    // stays at the initial increment. Reference: `QuasiStaticOptions::steady_steps_to_grow`.
+    let increments = |steady: usize| {
+        let mut b = beam();
+        let o = QuasiStaticOptions {
+            initial_increment_mm: 1e-4,
+            max_increment_mm: 1.0,
+            easy_iterations: 0,
+            hard_iterations: 1000,
+            steady_steps_to_grow: steady,
+            ..options(&b, 1.7e-3)
+        };
+        let (recs, stats) = run(&mut b, o);
+        assert_eq!(stats.cuts, 0);
+        let g: Vec<f64> = recs.iter().map(|r| r.gauges[b.cmod]).collect();
+        let mut inc = vec![g[0]];
+        inc.extend(g.windows(2).map(|w| w[1] - w[0]));
+        inc
+    };
+    let grown = increments(5);
+    let expected = [1e-4; 5]
+        .into_iter()
+        .chain([1.5e-4; 5])
+        .chain([2.25e-4; 2])
+        .collect::<Vec<_>>();
+    assert_eq!(grown.len(), expected.len(), "{grown:?}");
+    for (k, (a, e)) in grown.iter().zip(&expected).enumerate() {
+        assert!(
+            (a - e).abs() < 1e-12,
+            "step {k}: increment {a} mm, expected {e} mm"
+        );
+    }
+    let fixed = increments(0);
+    assert_eq!(fixed.len(), 17, "{fixed:?}");
+    assert!(fixed.iter().all(|d| (d - 1e-4).abs() < 1e-12), "{fixed:?}");
+}
