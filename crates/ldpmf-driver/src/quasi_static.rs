@@ -1683,8 +1683,9 @@ impl QuasiStaticSolver {
                     {
                         break;
                     }
+                    let grown = (inc * 1.5).min(o.max_increment_mm);
                     if iters <= o.easy_iterations {
-                        inc = (inc * 1.5).min(o.max_increment_mm);
+                        inc = grown;
                         steady = 0;
                     } else if iters >= o.hard_iterations {
                         inc = (inc * 0.6).max(o.min_increment_mm);
@@ -1692,7 +1693,7 @@ impl QuasiStaticSolver {
                     } else {
                         steady += 1;
                         if o.steady_steps_to_grow > 0 && steady >= o.steady_steps_to_grow {
-                            inc = (inc * 1.5).min(o.max_increment_mm);
+                            inc = grown;
                             steady = 0;
                         }
                     }
