@@ -120,19 +120,23 @@ impl NodeGraph {
         &self.adjacent[self.offsets[a]..self.offsets[a + 1]]
     }
 
-    /// The nodes of `part` (at least two) sorted along coordinate `axis` (ties by node index:
-    /// deterministic) and the split position that puts `fraction` of them, at least one, on
-    /// each side.
-    fn cut(&self, part: &[usize], axis: usize, fraction: f64) -> (Vec<usize>, usize) {
+    /// The nodes of `part` sorted along coordinate `axis` (ties by node index:
+    /// deterministic).
+    fn sorted_along(&self, part: &[usize], axis: usize) -> Vec<usize> {
         let mut sorted = part.to_vec();
         sorted.sort_unstable_by(|&a, &b| {
             self.position[a][axis]
                 .total_cmp(&self.position[b][axis])
                 .then(a.cmp(&b))
         });
-        let at = ((sorted.len() as f64 * fraction) as usize).clamp(1, sorted.len() - 1);
-        (sorted, at)
+        sorted
     }
+}
+
+/// The split position that puts `fraction` of `n` (at least two) sorted nodes, and at least
+/// one, on each side.
+fn cut_position(n: usize, fraction: f64) -> usize {
+    ((n as f64 * fraction) as usize).clamp(1, n - 1)
 }
 
 /// Scratch of the dissection: the side of every node in the part being split.
@@ -182,8 +186,9 @@ impl Dissection<'_> {
         // separator per pair of separated nodes is kept (ties: the first tried).
         let mut best: Option<(f64, Bisection)> = None;
         for axis in 0..3 {
+            let sorted = self.graph.sorted_along(&part, axis);
             for &fraction in &CUT_FRACTIONS {
-                let b = self.bisect(&part, axis, fraction);
+                let b = self.bisect(&sorted, cut_position(sorted.len(), fraction));
                 let score = b.score();
                 if best.as_ref().is_none_or(|(s, _)| score < *s) {
                     best = Some((score, b));
@@ -204,12 +209,11 @@ impl Dissection<'_> {
         self.order.extend(b.separator);
     }
 
-    /// Splits `part` along coordinate `axis` with the `fraction` of its nodes with the lowest
-    /// coordinates (ties by node index) on the first side, and separates the sides by a
-    /// minimum vertex cover of the edges between them ([`Self::cut_cover`]).
-    fn bisect(&mut self, part: &[usize], axis: usize, fraction: f64) -> Bisection {
+    /// Splits the part `sorted` (its nodes sorted along an axis) at position `at`, and
+    /// separates the sides by a minimum vertex cover of the edges between them
+    /// ([`Self::cut_cover`]).
+    fn bisect(&mut self, sorted: &[usize], at: usize) -> Bisection {
         let g = self.graph;
-        let (sorted, at) = g.cut(part, axis, fraction);
         let (first, second) = sorted.split_at(at);
         for &a in first {
             self.side[a] = 1;
@@ -230,7 +234,7 @@ impl Dissection<'_> {
             weight: separator.iter().map(|&a| g.unknowns[a].len()).sum(),
             separator,
         };
-        for &a in part {
+        for &a in sorted {
             self.side[a] = 0;
         }
         b
@@ -525,8 +529,10 @@ mod tests {
         let part: Vec<usize> = (0..m * m * m).collect();
         let mut d = dissection(&g);
         for axis in 0..3 {
+            let sorted = g.sorted_along(&part, axis);
             for &fraction in &CUT_FRACTIONS {
-                let b = d.bisect(&part, axis, fraction);
+                let at = cut_position(sorted.len(), fraction);
+                let b = d.bisect(&sorted, at);
                 let mut all: Vec<usize> = b
                     .first
                     .iter()
@@ -552,7 +558,6 @@ mod tests {
                     );
                 }
                 // The one-sided boundaries of the same cut.
-                let (sorted, at) = g.cut(&part, axis, fraction);
                 let (s1, s2) = sorted.split_at(at);
                 let boundary = |from: &[usize], to: &[usize]| {
                     from.iter()
