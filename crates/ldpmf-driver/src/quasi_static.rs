@@ -79,6 +79,7 @@
 use std::time::Instant;
 
 mod preconditioner;
+pub mod subtree_solve;
 use preconditioner::Preconditioner;
 
 use ldpmf_assembly::faer;
@@ -175,6 +176,10 @@ pub struct QuasiStaticOptions {
     /// factor that fails in f32 is made in f64) or `F64`. The Krylov iteration, the products
     /// and every residual stay f64, so the converged states meet the same tolerance.
     pub preconditioner_precision: Precision,
+    /// Run the preconditioner's triangular solves by independent subtrees of the factor's
+    /// elimination tree on the rayon pool (default true; `subtree_solve`: the same bits with
+    /// any thread count). `false`: faer's sequential solve (a different round-off).
+    pub subtree_solves: bool,
     /// Weight of the time-averaged load in the residual reference (module doc,
     /// "Convergence"): R_ref = max(|R|, 0.01 R_peak, this × mean |R| of the converged steps);
     /// 0: the current load only.
@@ -326,6 +331,7 @@ impl Default for QuasiStaticOptions {
             rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
+            subtree_solves: true,
         }
     }
 }
@@ -775,6 +781,7 @@ impl QuasiStaticSolver {
             subset,
             options.ordering,
             options.preconditioner_precision,
+            options.subtree_solves,
         )?;
         let factor_entries = factor.factor_entries();
         let stiffness_diagonal = match &condensation {

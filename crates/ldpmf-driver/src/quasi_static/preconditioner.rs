@@ -16,6 +16,7 @@ use ldpmf_assembly::faer::{Conj, Mat, Par, Side};
 use ldpmf_assembly::system::StructuralSystem;
 use ldpmf_assembly::system::ordering::NestedDissection;
 
+use super::subtree_solve::{SubtreeSolve, Workspace};
 use super::{Ordering, Precision, QuasiStaticError};
 
 /// Numeric values of the factor in the precision that factorized.
@@ -39,6 +40,8 @@ pub(super) struct Preconditioner {
     /// count; `quasi_static_same_bits_with_one_and_two_threads`). The triangular solves stay
     /// sequential.
     par: Par,
+    /// The solves by subtrees (`subtree_solve`), with their buffers; None: faer's solve.
+    subtrees: Option<(SubtreeSolve, Workspace<f32>, Workspace<f64>)>,
 }
 
 fn fail(e: &dyn std::fmt::Debug) -> QuasiStaticError {
@@ -58,6 +61,7 @@ impl Preconditioner {
         subset: Option<&[usize]>,
         ordering: Ordering,
         precision: Precision,
+        subtree_solves: bool,
     ) -> Result<Self, QuasiStaticError> {
         let n = k.nrows();
         let pattern = k.symbolic();
@@ -111,6 +115,13 @@ impl Preconditioner {
             .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
             .or(symbolic.solve_in_place_scratch::<f32>(1, Par::Seq));
         let scratch = MemBuffer::try_new(scratch_req).map_err(|e| fail(&e))?;
+        let subtrees = subtree_solves
+            .then(|| SubtreeSolve::new(&symbolic))
+            .flatten()
+            .map(|plan| {
+                let (w32, w64) = (plan.workspace(), plan.workspace());
+                (plan, w32, w64)
+            });
         let mut this = Self {
             values: Values::F64(Vec::new()),
             symbolic,
@@ -120,6 +131,7 @@ impl Preconditioner {
             rhs32: Mat::zeros(n, 1),
             scratch,
             par,
+            subtrees,
         };
         this.factorize(k)?;
         Ok(this)
@@ -195,6 +207,13 @@ impl Preconditioner {
 
     /// z = M⁻¹ r.
     pub(super) fn solve(&mut self, r: &[f64], z: &mut [f64]) {
+        if let Some((plan, w32, w64)) = &mut self.subtrees {
+            match &self.values {
+                Values::F64(values) => plan.solve(values, w64, r, z),
+                Values::F32(values) => plan.solve(values, w32, r, z),
+            }
+            return;
+        }
         let stack = MemStack::new(&mut self.scratch);
         match &self.values {
             Values::F64(values) => solve_in(
