@@ -107,7 +107,7 @@ pub struct SubtreeSolve {
     top_max_below: usize,
     /// `source[k]`: the unknown of the caller's vector at relabelled position k.
     source: Vec<usize>,
-    /// Shares of the factor's entries in the tasks and in the top.
+    /// Share of the factor's entries in the tasks.
     task_share: f64,
     /// Run the AVX2 build of the kernels (the CPU has it).
     avx: bool,
@@ -117,10 +117,16 @@ pub struct SubtreeSolve {
 #[derive(Debug, Clone, Default)]
 pub struct Workspace<T> {
     x: Vec<T>,
-    /// Per task: its updates of the top unknowns, and its gather/scatter buffer.
-    top_updates: Vec<Vec<T>>,
-    task_tmp: Vec<Vec<T>>,
+    tasks: Vec<TaskBuffers<T>>,
     top_tmp: Vec<T>,
+}
+
+/// One task's buffers: its updates of the top's unknowns (forward) and its gather/scatter
+/// buffer.
+#[derive(Debug, Clone, Default)]
+struct TaskBuffers<T> {
+    top_updates: Vec<T>,
+    tmp: Vec<T>,
 }
 
 impl SubtreeSolve {
@@ -295,7 +301,7 @@ impl SubtreeSolve {
         })
     }
 
-    /// Share of the factor's entries in the parallel tasks (the rest is the sequential top).
+    /// Share of the factor's entries in the tasks (the rest is the top's).
     pub fn task_share(&self) -> f64 {
         self.task_share
     }
@@ -305,15 +311,13 @@ impl SubtreeSolve {
         let n_top = self.source.len() - self.top_start;
         Workspace {
             x: vec![T::default(); self.source.len()],
-            top_updates: self
+            tasks: self
                 .tasks
                 .iter()
-                .map(|_| vec![T::default(); n_top])
-                .collect(),
-            task_tmp: self
-                .tasks
-                .iter()
-                .map(|t| vec![T::default(); t.max_below])
+                .map(|t| TaskBuffers {
+                    top_updates: vec![T::default(); n_top],
+                    tmp: vec![T::default(); t.max_below],
+                })
                 .collect(),
             top_tmp: vec![T::default(); self.top_max_below],
         }
@@ -323,8 +327,7 @@ impl SubtreeSolve {
     pub fn solve<T: Real>(&self, values: &[T], ws: &mut Workspace<T>, r: &[f64], z: &mut [f64]) {
         let Workspace {
             x,
-            top_updates,
-            task_tmp,
+            tasks: buffers,
             top_tmp,
         } = ws;
         for (xk, &src) in x.iter_mut().zip(&self.source) {
@@ -332,38 +335,31 @@ impl SubtreeSolve {
         }
         let (task_part, top_x) = x.split_at_mut(self.top_start);
         // Forward: the tasks side by side, then their top updates in task order, then the top.
-        {
-            let mut slices = split_tasks(task_part, &self.tasks);
-            slices
-                .par_iter_mut()
-                .zip(top_updates.par_iter_mut())
-                .zip(task_tmp.par_iter_mut())
-                .zip(self.tasks.par_iter())
-                .for_each(|(((local, updates), tmp), task)| {
-                    updates.fill(T::default());
-                    for &s in &task.supernodes {
-                        let node = &self.supernodes[s];
-                        let below = &self.rows[node.row..node.row + node.below];
-                        let tmp = &mut tmp[..node.below];
-                        let c = node.col - task.start;
-                        forward_supernode(
-                            self.avx,
-                            self.block(values, node),
-                            &mut local[c..c + node.width],
-                            tmp,
-                        );
-                        for (&row, &t) in below.iter().zip(tmp.iter()) {
-                            if row < task.end {
-                                local[row - task.start] -= t;
-                            } else {
-                                updates[row - self.top_start] += t;
-                            }
-                        }
+        for_each_task(task_part, &self.tasks, buffers, &|task, local, buf| {
+            let TaskBuffers { top_updates, tmp } = buf;
+            top_updates.fill(T::default());
+            for &s in &task.supernodes {
+                let node = &self.supernodes[s];
+                let below = &self.rows[node.row..node.row + node.below];
+                let tmp = &mut tmp[..node.below];
+                let c = node.col - task.start;
+                forward_supernode(
+                    self.avx,
+                    self.block(values, node),
+                    &mut local[c..c + node.width],
+                    tmp,
+                );
+                for (&row, &t) in below.iter().zip(tmp.iter()) {
+                    if row < task.end {
+                        local[row - task.start] -= t;
+                    } else {
+                        top_updates[row - self.top_start] += t;
                     }
-                });
-        }
-        for updates in top_updates.iter() {
-            for (xk, &u) in top_x.iter_mut().zip(updates) {
+                }
+            }
+        });
+        for buf in buffers.iter() {
+            for (xk, &u) in top_x.iter_mut().zip(&buf.top_updates) {
                 *xk -= u;
             }
         }
@@ -398,35 +394,28 @@ impl SubtreeSolve {
                 tmp,
             );
         }
-        {
-            let top_x: &[T] = top_x;
-            let mut slices = split_tasks(task_part, &self.tasks);
-            slices
-                .par_iter_mut()
-                .zip(task_tmp.par_iter_mut())
-                .zip(self.tasks.par_iter())
-                .for_each(|((local, tmp), task)| {
-                    for &s in task.supernodes.iter().rev() {
-                        let node = &self.supernodes[s];
-                        let below = &self.rows[node.row..node.row + node.below];
-                        let tmp = &mut tmp[..node.below];
-                        for (t, &row) in tmp.iter_mut().zip(below) {
-                            *t = if row < task.end {
-                                local[row - task.start]
-                            } else {
-                                top_x[row - self.top_start]
-                            };
-                        }
-                        let c = node.col - task.start;
-                        backward_supernode(
-                            self.avx,
-                            self.block(values, node),
-                            &mut local[c..c + node.width],
-                            tmp,
-                        );
-                    }
-                });
-        }
+        let top_x: &[T] = top_x;
+        for_each_task(task_part, &self.tasks, buffers, &|task, local, buf| {
+            for &s in task.supernodes.iter().rev() {
+                let node = &self.supernodes[s];
+                let below = &self.rows[node.row..node.row + node.below];
+                let tmp = &mut buf.tmp[..node.below];
+                for (t, &row) in tmp.iter_mut().zip(below) {
+                    *t = if row < task.end {
+                        local[row - task.start]
+                    } else {
+                        top_x[row - self.top_start]
+                    };
+                }
+                let c = node.col - task.start;
+                backward_supernode(
+                    self.avx,
+                    self.block(values, node),
+                    &mut local[c..c + node.width],
+                    tmp,
+                );
+            }
+        });
         for (xk, &src) in x.iter().zip(&self.source) {
             z[src] = xk.to_f64();
         }
@@ -455,17 +444,27 @@ fn cpu_has_avx2() -> bool {
     }
 }
 
-/// The tasks' slices of the relabelled solution (tasks are contiguous and in order).
-fn split_tasks<'x, T>(mut rest: &'x mut [T], tasks: &[Task]) -> Vec<&'x mut [T]> {
-    let mut slices = Vec::with_capacity(tasks.len());
-    let mut at = 0;
-    for task in tasks {
-        let (slice, tail) = rest.split_at_mut(task.end - at);
-        slices.push(slice);
-        rest = tail;
-        at = task.end;
+/// `f(task, its slice of the relabelled solution, its buffers)` for every task, side by side on
+/// the rayon pool (tasks are contiguous and in order: the slices are split off one by one).
+fn for_each_task<T, F>(x: &mut [T], tasks: &[Task], buffers: &mut [TaskBuffers<T>], f: &F)
+where
+    T: Send,
+    F: Fn(&Task, &mut [T], &mut TaskBuffers<T>) + Sync,
+{
+    let (Some((task, rest)), Some((buf, rest_buffers))) =
+        (tasks.split_first(), buffers.split_first_mut())
+    else {
+        return;
+    };
+    let (local, tail) = x.split_at_mut(task.end - task.start);
+    if rest.is_empty() {
+        f(task, local, buf);
+    } else {
+        rayon::join(
+            || f(task, local, buf),
+            || for_each_task(tail, rest, rest_buffers, f),
+        );
     }
-    slices
 }
 
 /// A supernode's dense block.
