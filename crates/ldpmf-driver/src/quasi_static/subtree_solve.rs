@@ -301,6 +301,18 @@ impl SubtreeSolve {
         })
     }
 
+    /// Number of tasks (at most [`MAX_TASKS`]).
+    pub fn task_count(&self) -> usize {
+        self.tasks.len()
+    }
+
+    /// The same schedule with the baseline-CPU build of the kernels (the same bits as the
+    /// AVX2 build; tests/subtree_solve.rs).
+    pub fn with_baseline_kernels(mut self) -> Self {
+        self.avx = false;
+        self
+    }
+
     /// Share of the factor's entries in the tasks (the rest is the top's).
     pub fn task_share(&self) -> f64 {
         self.task_share
@@ -735,140 +747,4 @@ fn dot<T: Real>(a: &[T], b: &[T]) -> T {
 #[inline(always)]
 fn lanes_sum<T: Real>(acc: &[T; 8]) -> T {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ldpmf_assembly::faer::dyn_stack::{MemBuffer, MemStack};
-    use ldpmf_assembly::faer::sparse::linalg::SupernodalThreshold;
-    use ldpmf_assembly::faer::sparse::linalg::cholesky::{
-        CholeskySymbolicParams, LltRef, SymmetricOrdering, factorize_symbolic_cholesky,
-    };
-    use ldpmf_assembly::faer::sparse::{SparseColMat, Triplet};
-    use ldpmf_assembly::faer::{Conj, Mat, Par, Side};
-
-    /// Lower triangle of a 3D 7-point Laplacian plus a shift (SPD), n = m³.
-    fn laplacian(m: usize) -> SparseColMat<usize, f64> {
-        let id = |i: usize, j: usize, k: usize| (i * m + j) * m + k;
-        let mut t = Vec::new();
-        for i in 0..m {
-            for j in 0..m {
-                for k in 0..m {
-                    let a = id(i, j, k);
-                    t.push(Triplet::new(a, a, 6.1 + 0.01 * (a % 7) as f64));
-                    if i + 1 < m {
-                        t.push(Triplet::new(id(i + 1, j, k), a, -1.0));
-                    }
-                    if j + 1 < m {
-                        t.push(Triplet::new(id(i, j + 1, k), a, -1.0));
-                    }
-                    if k + 1 < m {
-                        t.push(Triplet::new(id(i, j, k + 1), a, -1.0));
-                    }
-                }
-            }
-        }
-        let n = m * m * m;
-        SparseColMat::try_new_from_triplets(n, n, &t).expect("valid triplets")
-    }
-
-    #[test]
-    fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threads() {
-        let k = laplacian(14);
-        let n = k.nrows();
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let symbolic =
-            factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, params)
-                .expect("symbolic");
-        let mut values = vec![0.0f64; symbolic.len_val()];
-        let mut mem = MemBuffer::new(
-            symbolic
-                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-                .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq)),
-        );
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                k.as_ref(),
-                Side::Lower,
-                Default::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .expect("numeric");
-        let plan = SubtreeSolve::new(&symbolic).expect("a supernodal factor");
-        assert!(plan.tasks.len() > 1, "{} tasks", plan.tasks.len());
-        let r: Vec<f64> = (0..n)
-            .map(|i| ((i * 37) % 101) as f64 / 50.0 - 1.0)
-            .collect();
-        let mut reference = Mat::<f64>::zeros(n, 1);
-        for (i, v) in r.iter().enumerate() {
-            reference[(i, 0)] = *v;
-        }
-        LltRef::new(&symbolic, &values).solve_in_place_with_conj(
-            Conj::No,
-            reference.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-        );
-        let solve_with = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool");
-            let mut ws = plan.workspace::<f64>();
-            let mut z = vec![0.0; n];
-            pool.install(|| plan.solve(&values, &mut ws, &r, &mut z));
-            z
-        };
-        let one = solve_with(1);
-        let two = solve_with(2);
-        // The baseline kernels give the bits of the AVX2 ones.
-        let baseline = {
-            let mut plan = plan.clone();
-            plan.avx = false;
-            let mut ws = plan.workspace::<f64>();
-            let mut z = vec![0.0; n];
-            plan.solve(&values, &mut ws, &r, &mut z);
-            z
-        };
-        let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for i in 0..n {
-            assert_eq!(one[i].to_bits(), two[i].to_bits(), "unknown {i}");
-            assert_eq!(
-                one[i].to_bits(),
-                baseline[i].to_bits(),
-                "unknown {i}: baseline kernels"
-            );
-            assert!(
-                (one[i] - reference[(i, 0)]).abs() <= 1e-12 * scale,
-                "unknown {i}: {} vs faer {}",
-                one[i],
-                reference[(i, 0)]
-            );
-        }
-        // And it solves the system: K z = r (K symmetric, lower triangle stored).
-        let mut kz = vec![0.0; n];
-        for j in 0..n {
-            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-                kz[i] += v * one[j];
-                if i != j {
-                    kz[j] += v * one[i];
-                }
-            }
-        }
-        for i in 0..n {
-            assert!(
-                (kz[i] - r[i]).abs() <= 1e-10,
-                "row {i}: {} vs {}",
-                kz[i],
-                r[i]
-            );
-        }
-    }
 }

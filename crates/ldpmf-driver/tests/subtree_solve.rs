@@ -1,0 +1,93 @@
+//! `quasi_static::subtree_solve` against faer's sequential solve of the same factor: the same
+//! solution (to round-off), the same bits on 1 and 2 threads and with the baseline-CPU build
+//! of the kernels (docs/design/quasi-static.md, "Triangular solves by subtrees").
+
+#[path = "support/laplacian.rs"]
+mod laplacian;
+
+use ldpmf_assembly::faer::dyn_stack::MemStack;
+use ldpmf_assembly::faer::sparse::linalg::SupernodalThreshold;
+use ldpmf_assembly::faer::sparse::linalg::cholesky::{CholeskySymbolicParams, LltRef};
+use ldpmf_assembly::faer::{Conj, Mat, Par};
+use ldpmf_driver::quasi_static::subtree_solve::SubtreeSolve;
+
+#[test]
+fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threads() {
+    let k = laplacian::laplacian_3d(14);
+    let n = k.nrows();
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
+    let mut f = laplacian::factor(k.as_ref(), params);
+    let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
+    assert_eq!(plan.task_count(), 2, "tasks");
+    let r = laplacian::rhs(n);
+    let mut reference = Mat::<f64>::zeros(n, 1);
+    for (i, v) in r.iter().enumerate() {
+        reference[(i, 0)] = *v;
+    }
+    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
+        Conj::No,
+        reference.as_mut(),
+        Par::Seq,
+        MemStack::new(&mut f.scratch),
+    );
+    let solve_with = |plan: &SubtreeSolve, threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let mut ws = plan.workspace::<f64>();
+        let mut z = vec![0.0; n];
+        pool.install(|| plan.solve(&f.values, &mut ws, &r, &mut z));
+        z
+    };
+    let one = solve_with(&plan, 1);
+    let two = solve_with(&plan, 2);
+    let baseline = solve_with(&plan.clone().with_baseline_kernels(), 2);
+    let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert_eq!(one[i].to_bits(), two[i].to_bits(), "unknown {i}");
+        assert_eq!(
+            one[i].to_bits(),
+            baseline[i].to_bits(),
+            "unknown {i}: baseline kernels"
+        );
+        assert!(
+            (one[i] - reference[(i, 0)]).abs() <= 1e-12 * scale,
+            "unknown {i}: {} vs faer {}",
+            one[i],
+            reference[(i, 0)]
+        );
+    }
+    // And it solves the system: K z = r (K symmetric, its lower triangle stored).
+    let mut kz = vec![0.0; n];
+    for j in 0..n {
+        for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+            kz[i] += v * one[j];
+            if i != j {
+                kz[j] += v * one[i];
+            }
+        }
+    }
+    for i in 0..n {
+        assert!(
+            (kz[i] - r[i]).abs() <= 1e-10,
+            "row {i}: {} vs {}",
+            kz[i],
+            r[i]
+        );
+    }
+}
+
+#[test]
+fn subtree_solve_declines_a_simplicial_factor() {
+    let k = laplacian::laplacian_3d(4);
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+        ..Default::default()
+    };
+    let f = laplacian::factor(k.as_ref(), params);
+    assert!(SubtreeSolve::new(&f.symbolic).is_none());
+}
