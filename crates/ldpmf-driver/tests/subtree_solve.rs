@@ -8,12 +8,14 @@ mod laplacian;
 use ldpmf_assembly::faer::dyn_stack::MemStack;
 use ldpmf_assembly::faer::sparse::linalg::SupernodalThreshold;
 use ldpmf_assembly::faer::sparse::linalg::cholesky::{CholeskySymbolicParams, LltRef};
+use ldpmf_assembly::faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use ldpmf_assembly::faer::{Conj, Mat, Par};
 use ldpmf_driver::quasi_static::subtree_solve::SubtreeSolve;
 
 #[test]
 fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threads() {
-    let k = laplacian::laplacian_3d(14);
+    // m = 18: the root separator is wide enough that the top's column blocks run on the pool.
+    let k = laplacian::laplacian_3d(18);
     let n = k.nrows();
     let params = CholeskySymbolicParams {
         supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
@@ -22,6 +24,10 @@ fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threa
     let mut f = laplacian::factor(k.as_ref(), params);
     let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
     assert_eq!(plan.task_count(), 2, "tasks");
+    assert!(
+        plan.parallel_rectangles() > 0,
+        "no rectangle of the top on the pool"
+    );
     let r = laplacian::rhs(n);
     let mut reference = Mat::<f64>::zeros(n, 1);
     for (i, v) in r.iter().enumerate() {
@@ -90,4 +96,94 @@ fn subtree_solve_declines_a_simplicial_factor() {
     };
     let f = laplacian::factor(k.as_ref(), params);
     assert!(SubtreeSolve::new(&f.symbolic).is_none());
+}
+
+/// The production arithmetic: an f32 factor, f64 vectors in and out.
+#[test]
+fn subtree_solve_in_f32_matches_faer_and_has_the_same_bits_with_one_and_two_threads() {
+    let k = laplacian::laplacian_3d(16);
+    let n = k.nrows();
+    let k32: Vec<f32> = k.val().iter().map(|v| *v as f32).collect();
+    let mut f = laplacian::factor(
+        SparseColMatRef::new(k.symbolic(), &k32),
+        CholeskySymbolicParams::default(),
+    );
+    let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
+    let r = laplacian::rhs(n);
+    let mut reference = Mat::<f32>::zeros(n, 1);
+    for (i, v) in r.iter().enumerate() {
+        reference[(i, 0)] = *v as f32;
+    }
+    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
+        Conj::No,
+        reference.as_mut(),
+        Par::Seq,
+        MemStack::new(&mut f.scratch),
+    );
+    let solve_with = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let mut ws = plan.workspace::<f32>();
+        let mut z = vec![0.0; n];
+        pool.install(|| plan.solve(&f.values, &mut ws, &r, &mut z));
+        z
+    };
+    let (one, two) = (solve_with(1), solve_with(2));
+    let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert_eq!(one[i].to_bits(), two[i].to_bits(), "unknown {i}");
+        let faer = f64::from(reference[(i, 0)]);
+        assert!(
+            (one[i] - faer).abs() <= 1e-5 * scale,
+            "unknown {i}: {} vs faer {faer}",
+            one[i]
+        );
+    }
+}
+
+/// A block-diagonal matrix (two grids, no coupling) has a forest of two elimination trees.
+#[test]
+fn subtree_solve_of_a_forest_matches_faer() {
+    let a = laplacian::laplacian_3d(9);
+    let m = a.nrows();
+    let mut t = Vec::new();
+    for j in 0..m {
+        for (i, v) in a.row_idx_of_col(j).zip(a.val_of_col(j)) {
+            t.push(Triplet::new(i, j, *v));
+            t.push(Triplet::new(m + i, m + j, 1.5 * *v));
+        }
+    }
+    let k = SparseColMat::try_new_from_triplets(2 * m, 2 * m, &t).expect("valid triplets");
+    let n = k.nrows();
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
+    let mut f = laplacian::factor(k.as_ref(), params);
+    let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
+    let r = laplacian::rhs(n);
+    let mut reference = Mat::<f64>::zeros(n, 1);
+    for (i, v) in r.iter().enumerate() {
+        reference[(i, 0)] = *v;
+    }
+    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
+        Conj::No,
+        reference.as_mut(),
+        Par::Seq,
+        MemStack::new(&mut f.scratch),
+    );
+    let mut ws = plan.workspace::<f64>();
+    let mut z = vec![0.0; n];
+    plan.solve(&f.values, &mut ws, &r, &mut z);
+    let scale = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert!(
+            (z[i] - reference[(i, 0)]).abs() <= 1e-12 * scale,
+            "unknown {i}: {} vs faer {}",
+            z[i],
+            reference[(i, 0)]
+        );
+    }
 }

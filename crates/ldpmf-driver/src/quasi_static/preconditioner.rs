@@ -2,7 +2,8 @@
 //! [`super`]): one symbolic analysis with a fill-reducing ordering
 //! ([`super::QuasiStaticOptions::ordering`]), numeric factors in f64 or f32
 //! ([`super::QuasiStaticOptions::preconditioner_precision`]) on reused buffers, and the
-//! triangular solves without allocation.
+//! triangular solves without allocation (by subtrees on the rayon pool, `super::subtree_solve`,
+//! or faer's sequential solve).
 
 use ldpmf_assembly::faer::dyn_stack::{MemBuffer, MemStack};
 use ldpmf_assembly::faer::perm::Perm;
@@ -37,8 +38,8 @@ pub(super) struct Preconditioner {
     scratch: MemBuffer,
     /// Parallelism of the numeric factorizations: the rayon pool's threads (faer splits the
     /// dense supernode updates by output blocks, so the factor is the same bits with any
-    /// count; `quasi_static_same_bits_with_one_and_two_threads`). The triangular solves stay
-    /// sequential.
+    /// count; `quasi_static_same_bits_with_one_and_two_threads`). The triangular solves run by
+    /// subtrees on the same pool (`subtrees`), or sequentially in faer's solve.
     par: Par,
     /// The solves by subtrees (`subtree_solve`), with their buffers; None: faer's solve.
     subtrees: Option<(SubtreeSolve, Workspace<f32>, Workspace<f64>)>,

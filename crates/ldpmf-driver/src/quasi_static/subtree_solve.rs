@@ -109,8 +109,10 @@ pub struct SubtreeSolve {
     source: Vec<usize>,
     /// Share of the factor's entries in the tasks.
     task_share: f64,
-    /// Run the AVX2 build of the kernels (the CPU has it).
-    avx: bool,
+    /// Run the AVX2 build of the kernels (present only where the CPU has it).
+    avx: Option<Avx2>,
+    /// Rectangles of the top's column blocks large enough to run on the pool.
+    parallel_rectangles: usize,
 }
 
 /// Buffers of the solves in one arithmetic (allocated once per symbolic factor).
@@ -130,7 +132,9 @@ struct TaskBuffers<T> {
 }
 
 impl SubtreeSolve {
-    /// The schedule of a supernodal factor (None for a simplicial one: faer's solve is used).
+    /// The schedule of a supernodal factor. None (the caller uses faer's solve) for a
+    /// simplicial factor, one without supernodes, or one whose supernodes are not in
+    /// elimination order (a parent before its child; not seen with faer's analyses).
     pub fn new(symbolic: &SymbolicCholesky<usize>) -> Option<Self> {
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
             return None;
@@ -288,6 +292,22 @@ impl SubtreeSolve {
             source[new_col[old]] = f;
         }
         let task_work: usize = (0..count).filter(|&s| !is_top[s]).map(|s| work[s]).sum();
+        let parallel_rectangles = top
+            .iter()
+            .map(|&s| {
+                let (w, rows) = (
+                    end[s] - begin[s],
+                    end[s] - begin[s] + sn.supernode(s).pattern().len(),
+                );
+                (0..w)
+                    .step_by(WIDE_BLOCK)
+                    .filter(|&jb| {
+                        let je = (jb + WIDE_BLOCK).min(w);
+                        rectangle_on_pool(rows, jb, je)
+                    })
+                    .count()
+            })
+            .sum();
         Some(Self {
             supernodes,
             rows,
@@ -297,7 +317,8 @@ impl SubtreeSolve {
             top_max_below,
             source,
             task_share: task_work as f64 / total.max(1) as f64,
-            avx: cpu_has_avx2(),
+            avx: Avx2::detect(),
+            parallel_rectangles,
         })
     }
 
@@ -309,8 +330,13 @@ impl SubtreeSolve {
     /// The same schedule with the baseline-CPU build of the kernels (the same bits as the
     /// AVX2 build; tests/subtree_solve.rs).
     pub fn with_baseline_kernels(mut self) -> Self {
-        self.avx = false;
+        self.avx = None;
         self
+    }
+
+    /// Column blocks of the top whose rectangles run on the pool (forward and backward each).
+    pub fn parallel_rectangles(&self) -> usize {
+        self.parallel_rectangles
     }
 
     /// Share of the factor's entries in the tasks (the rest is the top's).
@@ -337,6 +363,16 @@ impl SubtreeSolve {
 
     /// z = (L Lᵀ)⁻¹ r with faer's factor `values` (of the symbolic factor this was built from).
     pub fn solve<T: Real>(&self, values: &[T], ws: &mut Workspace<T>, r: &[f64], z: &mut [f64]) {
+        let n = self.source.len();
+        assert!(
+            r.len() == n && z.len() == n && ws.x.len() == n && ws.tasks.len() == self.tasks.len(),
+            "subtree solve: vectors of {}/{} and a workspace of {}/{} tasks for {n} unknowns and {} tasks (a workspace of another factor?)",
+            r.len(),
+            z.len(),
+            ws.x.len(),
+            ws.tasks.len(),
+            self.tasks.len()
+        );
         let Workspace {
             x,
             tasks: buffers,
@@ -444,15 +480,24 @@ impl SubtreeSolve {
     }
 }
 
-/// The CPU runs the AVX2 kernels.
-fn cpu_has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
+/// Proof that the CPU runs AVX and AVX2: only [`Avx2::detect`] makes one, so a kernel given
+/// one may run its `#[target_feature]` build.
+#[derive(Debug, Clone, Copy)]
+struct Avx2(());
+
+impl Avx2 {
+    /// Some where the CPU reports AVX and AVX2.
+    fn detect() -> Option<Self> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            (std::arch::is_x86_feature_detected!("avx")
+                && std::arch::is_x86_feature_detected!("avx2"))
+            .then_some(Self(()))
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            None
+        }
     }
 }
 
@@ -498,11 +543,11 @@ macro_rules! dispatch {
         }
         $(#[$doc])*
         #[inline]
-        fn $name<T: Real>(avx: bool, $($arg: $ty),*) $(-> $ret)? {
+        fn $name<T: Real>(avx: Option<Avx2>, $($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
-            if avx {
-                // SAFETY: `avx` is true only where the CPU reports AVX and AVX2
-                // (`SubtreeSolve::new`).
+            if avx.is_some() {
+                // SAFETY: an `Avx2` exists only where the CPU reports AVX and AVX2
+                // (`Avx2::detect`).
                 return unsafe { $avx($($arg),*) };
             }
             let _ = avx;
@@ -593,10 +638,17 @@ const WIDE_CHUNK: usize = 256;
 /// is the same either way: a fixed order per row or column).
 const WIDE_PARALLEL_ENTRIES: usize = 16_384;
 
-/// [`forward_supernode`] for the large supernodes of the top, in column blocks of
-/// [`WIDE_BLOCK`]: each block's triangle on the calling thread, its rectangle below (the
-/// diagonal block's later rows and the rows below) in row chunks on the rayon pool.
-fn forward_wide<T: Real>(avx: bool, block: Block<'_, T>, x: &mut [T], tmp: &mut [T]) {
+/// The rectangle of the column block [jb, je) of a supernode block of `rows` rows (the rows
+/// from je on) runs on the pool.
+fn rectangle_on_pool(rows: usize, jb: usize, je: usize) -> bool {
+    (rows - je) * (je - jb) >= WIDE_PARALLEL_ENTRIES
+}
+
+/// [`forward_supernode`] for the supernodes of the top (the wide ones: a narrow one is a
+/// single block), in column blocks of [`WIDE_BLOCK`]: each block's triangle on the calling
+/// thread, its rectangle below (the diagonal block's later rows and the rows below) in row
+/// chunks on the rayon pool when it has [`WIDE_PARALLEL_ENTRIES`] or more.
+fn forward_wide<T: Real>(avx: Option<Avx2>, block: Block<'_, T>, x: &mut [T], tmp: &mut [T]) {
     let (w, rows, v) = (block.width, block.rows, block.values);
     tmp.fill(T::default());
     let mut jb = 0;
@@ -612,7 +664,7 @@ fn forward_wide<T: Real>(avx: bool, block: Block<'_, T>, x: &mut [T], tmp: &mut 
         }
         let (head, tail) = x.split_at_mut(je);
         let xs = &head[jb..];
-        let parallel = (rows - je) * (je - jb) >= WIDE_PARALLEL_ENTRIES;
+        let parallel = rectangle_on_pool(rows, jb, je);
         let rect = |out: &mut [T], row0: usize, subtract: bool| {
             accumulate_columns(avx, out, (v, rows), row0, jb, xs, subtract);
         };
@@ -642,7 +694,8 @@ fn forward_wide<T: Real>(avx: bool, block: Block<'_, T>, x: &mut [T], tmp: &mut 
 }
 
 /// out[i] ∓= Σ_j L[row0 + i, jb + j] xs[j] over the block's columns jb.. (`columns`: the
-/// block's values and its rows per column; four columns at a time, in column order per row).
+/// block's values and its rows per column), four columns at a time: out[i] ∓= (a x₀ + b x₁) +
+/// (c x₂ + d x₃), groups in column order (a fixed order per row).
 #[inline(always)]
 fn accumulate_columns_impl<T: Real>(
     out: &mut [T],
@@ -686,10 +739,10 @@ fn accumulate_columns_impl<T: Real>(
     }
 }
 
-/// [`backward_supernode`] for the large supernodes of the top, in column blocks of
+/// [`backward_supernode`] for the supernodes of the top, in column blocks of
 /// [`WIDE_BLOCK`] from the last: each block's columns take their dot products with the solved
 /// later rows and the rows below on the rayon pool, then its triangle on the calling thread.
-fn backward_wide<T: Real>(avx: bool, block: Block<'_, T>, x: &mut [T], g: &[T]) {
+fn backward_wide<T: Real>(avx: Option<Avx2>, block: Block<'_, T>, x: &mut [T], g: &[T]) {
     let (w, rows, v) = (block.width, block.rows, block.values);
     let mut je = w;
     while je > 0 {
@@ -703,7 +756,7 @@ fn backward_wide<T: Real>(avx: bool, block: Block<'_, T>, x: &mut [T], g: &[T]) 
                 let col = &v[j * rows..(j + 1) * rows];
                 *xj -= dot_pair(avx, &col[je..w], later, &col[w..], g);
             };
-            if (rows - je) * (je - jb) >= WIDE_PARALLEL_ENTRIES {
+            if rectangle_on_pool(rows, jb, je) {
                 cols.par_iter_mut()
                     .enumerate()
                     .with_min_len(4)
