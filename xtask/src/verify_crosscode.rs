@@ -1,8 +1,9 @@
 //! `cargo xtask verify crosscode --test NAME`: the specimen tests of the LDPM cross-code
 //! benchmark (see `ldpmf_driver::verify::crosscode`). Writes `target/verify/crosscode-<test>.csv`
 //! (our curve / history), replaces the test's rows of `target/verify/crosscode-summary.csv`
-//! (`test,quantity,peers_min,peers_max,ours`), and copies the summary and a PNG of ours against
-//! every peer to `docs/verification/`. The TPB (LDPM + FE end zones) runs on the structural
+//! (`test,quantity,peers_min,peers_max,ours`) and of its docs copy
+//! `docs/verification/crosscode-summary.csv` (the other tests' rows kept in both), and writes a
+//! PNG of ours against every peer to `docs/verification/`. The TPB (LDPM + FE end zones) runs on the structural
 //! system with `ldpmf_driver::explicit_system` ([`run_tpb`]).
 
 use std::path::{Path, PathBuf};
@@ -72,6 +73,15 @@ pub struct Args {
 
 /// Largest relative difference of the quasi-static TPB peak from our explicit one (issue #6).
 const EXPLICIT_PEAK_TOLERANCE: f64 = 0.02;
+
+/// Replaces the rows of `rows`' tests in `<out>/crosscode-summary.csv` and in the docs copy
+/// `<docs>/crosscode-summary.csv` (each keeps the rows of the other tests, so one test run from
+/// a fresh `target/` does not drop the others from the docs).
+fn publish_summary(args: &Args, rows: &[SummaryRow]) -> crate::XResult {
+    update_summary(&args.out.join("crosscode-summary.csv"), rows)?;
+    update_summary(&args.docs.join("crosscode-summary.csv"), rows)?;
+    Ok(())
+}
 
 /// The value of row (`test`, `quantity`) of a summary CSV, if the file and the row exist.
 fn summary_value(path: &Path, test: &str, quantity: &str) -> Option<f64> {
@@ -351,9 +361,7 @@ pub fn run(args: Args) -> crate::XResult {
             test.dir()
         ));
     }
-    let summary = args.out.join("crosscode-summary.csv");
-    update_summary(&summary, &rows)?;
-    std::fs::copy(&summary, args.docs.join("crosscode-summary.csv"))?;
+    publish_summary(&args, &rows)?;
     if failed.is_empty() {
         println!("{}: all within tolerance", test.dir());
         Ok(())
@@ -597,8 +605,7 @@ fn run_tpb(args: &Args, bench: &Benchmark) -> crate::XResult {
     if made == 0 {
         failed.push("tpb: no comparison with the peers was made".into());
     }
-    update_summary(&summary, &rows)?;
-    std::fs::copy(&summary, args.docs.join("crosscode-summary.csv"))?;
+    publish_summary(args, &rows)?;
     if failed.is_empty() {
         println!("tpb: all within tolerance");
         Ok(())
@@ -794,8 +801,12 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         );
         stat("explicit_raw_peak_N", ep);
         stat("explicit_peak_difference_percent", diff);
-        // The explicit run's wall time as its summary row recorded it (same out folder).
-        if let Some(ew) = summary_value(&summary, "tpb", "wall_s") {
+        // The explicit run's wall time as its summary row recorded it (the out folder, else the
+        // docs copy).
+        let docs_summary = args.docs.join("crosscode-summary.csv");
+        if let Some(ew) = summary_value(&summary, "tpb", "wall_s")
+            .or_else(|| summary_value(&docs_summary, "tpb", "wall_s"))
+        {
             println!(
                 "tpb: explicit run {ew:.1} s (recorded), quasi-static {wall:.1} s: {:.1} x",
                 ew / wall
@@ -827,8 +838,7 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
     if made == 0 {
         failed.push(format!("{name}: no comparison with the peers was made"));
     }
-    update_summary(&summary, &rows)?;
-    std::fs::copy(&summary, args.docs.join("crosscode-summary.csv"))?;
+    publish_summary(args, &rows)?;
     if let Err(e) = result {
         failed.push(format!("{name}: {e}"));
     }
