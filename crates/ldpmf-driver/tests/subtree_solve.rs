@@ -5,11 +5,9 @@
 #[path = "support/laplacian.rs"]
 mod laplacian;
 
-use ldpmf_assembly::faer::dyn_stack::MemStack;
 use ldpmf_assembly::faer::sparse::linalg::SupernodalThreshold;
-use ldpmf_assembly::faer::sparse::linalg::cholesky::{CholeskySymbolicParams, LltRef};
+use ldpmf_assembly::faer::sparse::linalg::cholesky::CholeskySymbolicParams;
 use ldpmf_assembly::faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
-use ldpmf_assembly::faer::{Conj, Mat, Par};
 use ldpmf_driver::quasi_static::subtree_solve::SubtreeSolve;
 
 #[test]
@@ -17,11 +15,7 @@ fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threa
     // m = 18: the root separator is wide enough that the top's column blocks run on the pool.
     let k = laplacian::laplacian_3d(18);
     let n = k.nrows();
-    let params = CholeskySymbolicParams {
-        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-        ..Default::default()
-    };
-    let mut f = laplacian::factor(k.as_ref(), params);
+    let mut f = laplacian::factor(k.as_ref(), laplacian::supernodal());
     let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
     assert_eq!(plan.task_count(), 2, "tasks");
     assert!(
@@ -29,29 +23,11 @@ fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threa
         "no rectangle of the top on the pool"
     );
     let r = laplacian::rhs(n);
-    let mut reference = Mat::<f64>::zeros(n, 1);
-    for (i, v) in r.iter().enumerate() {
-        reference[(i, 0)] = *v;
-    }
-    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
-        Conj::No,
-        reference.as_mut(),
-        Par::Seq,
-        MemStack::new(&mut f.scratch),
-    );
-    let solve_with = |plan: &SubtreeSolve, threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let mut ws = plan.workspace::<f64>();
-        let mut z = vec![0.0; n];
-        pool.install(|| plan.solve(&f.values, &mut ws, &r, &mut z));
-        z
-    };
-    let one = solve_with(&plan, 1);
-    let two = solve_with(&plan, 2);
-    let baseline = solve_with(&plan.clone().with_baseline_kernels(), 2);
+    let reference = f.faer_solve(&r);
+    let one = f.subtree_solve(&plan, &r, 1);
+    let two = f.subtree_solve(&plan, &r, 2);
+    // The baseline kernels give the bits of the AVX2 ones.
+    let baseline = f.subtree_solve(&plan.clone().with_baseline_kernels(), &r, 2);
     let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..n {
         assert_eq!(one[i].to_bits(), two[i].to_bits(), "unknown {i}");
@@ -61,10 +37,10 @@ fn subtree_solve_equals_faers_solve_and_has_the_same_bits_with_one_and_two_threa
             "unknown {i}: baseline kernels"
         );
         assert!(
-            (one[i] - reference[(i, 0)]).abs() <= 1e-12 * scale,
+            (one[i] - reference[i]).abs() <= 1e-12 * scale,
             "unknown {i}: {} vs faer {}",
             one[i],
-            reference[(i, 0)]
+            reference[i]
         );
     }
     // And it solves the system: K z = r (K symmetric, its lower triangle stored).
@@ -110,31 +86,12 @@ fn subtree_solve_in_f32_matches_faer_and_has_the_same_bits_with_one_and_two_thre
     );
     let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
     let r = laplacian::rhs(n);
-    let mut reference = Mat::<f32>::zeros(n, 1);
-    for (i, v) in r.iter().enumerate() {
-        reference[(i, 0)] = *v as f32;
-    }
-    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
-        Conj::No,
-        reference.as_mut(),
-        Par::Seq,
-        MemStack::new(&mut f.scratch),
-    );
-    let solve_with = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let mut ws = plan.workspace::<f32>();
-        let mut z = vec![0.0; n];
-        pool.install(|| plan.solve(&f.values, &mut ws, &r, &mut z));
-        z
-    };
-    let (one, two) = (solve_with(1), solve_with(2));
+    let reference = f.faer_solve(&r);
+    let (one, two) = (f.subtree_solve(&plan, &r, 1), f.subtree_solve(&plan, &r, 2));
     let scale = one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..n {
         assert_eq!(one[i].to_bits(), two[i].to_bits(), "unknown {i}");
-        let faer = f64::from(reference[(i, 0)]);
+        let faer = reference[i];
         assert!(
             (one[i] - faer).abs() <= 1e-5 * scale,
             "unknown {i}: {} vs faer {faer}",
@@ -157,33 +114,18 @@ fn subtree_solve_of_a_forest_matches_faer() {
     }
     let k = SparseColMat::try_new_from_triplets(2 * m, 2 * m, &t).expect("valid triplets");
     let n = k.nrows();
-    let params = CholeskySymbolicParams {
-        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-        ..Default::default()
-    };
-    let mut f = laplacian::factor(k.as_ref(), params);
+    let mut f = laplacian::factor(k.as_ref(), laplacian::supernodal());
     let plan = SubtreeSolve::new(&f.symbolic).expect("a supernodal factor");
     let r = laplacian::rhs(n);
-    let mut reference = Mat::<f64>::zeros(n, 1);
-    for (i, v) in r.iter().enumerate() {
-        reference[(i, 0)] = *v;
-    }
-    LltRef::new(&f.symbolic, &f.values).solve_in_place_with_conj(
-        Conj::No,
-        reference.as_mut(),
-        Par::Seq,
-        MemStack::new(&mut f.scratch),
-    );
-    let mut ws = plan.workspace::<f64>();
-    let mut z = vec![0.0; n];
-    plan.solve(&f.values, &mut ws, &r, &mut z);
+    let reference = f.faer_solve(&r);
+    let z = f.subtree_solve(&plan, &r, 2);
     let scale = z.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..n {
         assert!(
-            (z[i] - reference[(i, 0)]).abs() <= 1e-12 * scale,
+            (z[i] - reference[i]).abs() <= 1e-12 * scale,
             "unknown {i}: {} vs faer {}",
             z[i],
-            reference[(i, 0)]
+            reference[i]
         );
     }
 }

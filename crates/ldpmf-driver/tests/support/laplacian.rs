@@ -1,13 +1,17 @@
 //! A sparse SPD test matrix and its Cholesky factor, shared by the subtree-solve test
 //! (`tests/subtree_solve.rs`) and its criterion bench (`benches/subtree_solve.rs`).
+#![allow(dead_code)]
 
 use ldpmf_assembly::faer::dyn_stack::{MemBuffer, MemStack};
+use ldpmf_assembly::faer::sparse::linalg::SupernodalThreshold;
 use ldpmf_assembly::faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
 };
 use ldpmf_assembly::faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use ldpmf_assembly::faer::traits::ComplexField;
-use ldpmf_assembly::faer::{Par, Side};
+use ldpmf_assembly::faer::{Conj, Mat, Par, Side};
+use ldpmf_driver::quasi_static::subtree_solve::{Real, SubtreeSolve};
 
 /// Lower triangle of the 7-point Laplacian of an m × m × m grid plus a diagonal shift (SPD;
 /// the diagonal varies a little, so that no two solutions are alike), n = m³.
@@ -33,6 +37,14 @@ pub fn laplacian_3d(m: usize) -> SparseColMat<usize, f64> {
     }
     let n = m * m * m;
     SparseColMat::try_new_from_triplets(n, n, &t).expect("valid triplets")
+}
+
+/// Symbolic parameters that force a supernodal factor (the subtree solve's case).
+pub fn supernodal() -> CholeskySymbolicParams<'static> {
+    CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    }
 }
 
 /// A numeric Cholesky factor (AMD ordering) with the scratch of its solves.
@@ -71,6 +83,35 @@ pub fn factor<T: ComplexField + Default + Clone>(
         symbolic,
         values,
         scratch,
+    }
+}
+
+impl<T: ComplexField + Real> Factor<T> {
+    /// (L Lᵀ)⁻¹ r by faer's sequential supernodal solve, in the arithmetic T.
+    pub fn faer_solve(&mut self, r: &[f64]) -> Vec<f64> {
+        let mut x = Mat::<T>::zeros(r.len(), 1);
+        for (i, v) in r.iter().enumerate() {
+            x[(i, 0)] = T::of(*v);
+        }
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
+        (0..r.len()).map(|i| x[(i, 0)].to_f64()).collect()
+    }
+
+    /// (L Lᵀ)⁻¹ r by `plan` on a rayon pool of `threads` threads.
+    pub fn subtree_solve(&self, plan: &SubtreeSolve, r: &[f64], threads: usize) -> Vec<f64> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let mut ws = plan.workspace::<T>();
+        let mut z = vec![0.0; r.len()];
+        pool.install(|| plan.solve(&self.values, &mut ws, r, &mut z));
+        z
     }
 }
 
