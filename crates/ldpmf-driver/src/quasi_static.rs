@@ -46,6 +46,25 @@
 //! ([`QuasiStaticOptions::line_search_steps`] times); when no factor decreases it, the best
 //! factor tried is taken (the residual of the non-smooth law need not fall monotonically).
 //!
+//! **Gauge projection** ([`QuasiStaticOptions::hold_gauge`], default on). GMRES solves the
+//! bordered system to a relative tolerance, so its gauge row is met only to that tolerance;
+//! after every (line-searched) correction the trial state is put back on τ along
+//! [−M⁻¹ k_λ; 1], the preconditioner's response to the load factor (the last row of the
+//! bordered preconditioner is the gauge row itself, so this removes the misfit exactly, in one
+//! pass over the unknowns). Every correction after the first of a step then starts on the
+//! constraint, and the line search, which only compares states on it, applies to all of them.
+//!
+//! **Softening floor** ([`QuasiStaticOptions::softening_floor`], default 1e-2). When no
+//! line-search factor decreases the residual (or GMRES fails even with a fresh factor), the facets whose tangent has a diagonal entry
+//! below the floor (× the elastic moduli) take their secant moduli raised to it for the rest
+//! of the attempt (× 10 at each further such failure, up to the elastic moduli), and the
+//! preconditioner is refactored. Measured on the stalls of the beam campaign: the corrections
+//! grew to 10–10⁴ mm on a few unknowns while the residual hardly changed, the signature of
+//! nearly free particles (every facet softened: a tangent near zero or negative), and the
+//! floor bounds them. Only the iteration matrix changes; the residual and the converged states
+//! do not. However an attempt ends, its best iterate on the constraint is accepted (counted as
+//! relaxed) if it is within the acceptance tolerance.
+//!
 //! **Bridge** (experimental, off by default: [`QuasiStaticOptions::bridge_after_cuts`] = 0).
 //! After that many consecutive cuts of one step, the best iterate of the failed attempt is
 //! committed and relaxed at the same control value by pseudo steps that add a pseudo-viscous
@@ -156,7 +175,10 @@ pub struct QuasiStaticOptions {
     /// Stop once gauge `.0` has reached `.1` in magnitude (mm), e.g. the load-point deflection
     /// at which the peers stop, even if the control target is not reached.
     pub stop_at: Option<(usize, f64)>,
-    /// Print every correction (residual, line-search factor, Krylov iterations) to stderr.
+    /// Print every correction to stderr: residual, line-search factor, Krylov iterations, Δλ,
+    /// load, the largest entry of the correction, the gauge misfit, the softening floor, and
+    /// the crossings whose trial branch jumped from the committed one (new ruptures,
+    /// pull-outs, debonding drops; the largest change of a crossing's force).
     pub trace: bool,
     /// On stagnation, give softening facets their secant moduli for the rest of the attempt.
     pub stagnation_fallback: bool,
@@ -224,6 +246,30 @@ pub struct QuasiStaticOptions {
     /// crawl range ([`CRAWL_INCREMENT_FACTOR`] × `min_increment_mm`). Empty:
     /// stop at the first such failure.
     pub rescues: Vec<Rescue>,
+    /// Hold the control gauge exactly after every correction (default false: on in
+    /// [`Rescue::SofteningFloor`]; module doc,
+    /// "Gauge projection"): the inexact Krylov solve leaves the gauge row of the bordered
+    /// system off by up to its tolerance, so the gauge is put back on τ along the
+    /// preconditioner's load direction [−M⁻¹ k_λ; 1] (no extra solve). Every correction after
+    /// the first of a step then starts on the constraint and is line-searched. `false`: the
+    /// former path (the gauge is reached within the corrections; until it is held to 1e-9 the
+    /// full correction is taken without a line search).
+    pub hold_gauge: bool,
+    /// However an attempt ends (stagnation, a Krylov failure, the corrections used up),
+    /// accept its best iterate on the constraint, the predictor included, if it is within
+    /// `acceptance_tolerance` (counted as relaxed). Default false (on in
+    /// [`Rescue::SofteningFloor`]): only a stagnated attempt's last iterate is accepted.
+    pub accept_best_iterate: bool,
+    /// Floor of the iteration matrix on softened facets after a failed line search (module
+    /// doc, "Softening floor"): when no line-search factor decreases the residual, every
+    /// facet whose tangent has a diagonal entry below this fraction of the elastic modulus
+    /// takes, for the rest of the attempt, its secant moduli raised to at least this fraction
+    /// (× 10 at each further failure, up to the elastic moduli). Softened facets have a
+    /// negative or vanishing tangent; a particle whose facets have all softened is then
+    /// nearly free and the corrections grow without bound. The residual is unchanged, so the
+    /// converged state is too. 0 (default): never; [`Rescue::SofteningFloor`] sets
+    /// [`DEFAULT_SOFTENING_FLOOR`].
+    pub softening_floor: f64,
 }
 
 /// Increments up to this multiple of `min_increment_mm` count toward a crawl
@@ -254,7 +300,15 @@ pub enum Rescue {
     /// Give softening facets their secant moduli when the corrections stagnate
     /// ([`QuasiStaticOptions::stagnation_fallback`]).
     StagnationFallback,
+    /// The post-peak-stall path (module doc, "Softening floor"): hold the gauge after every
+    /// correction ([`QuasiStaticOptions::hold_gauge`]), the softening floor
+    /// [`DEFAULT_SOFTENING_FLOOR`] unless one is set ([`QuasiStaticOptions::softening_floor`]),
+    /// and accept an attempt's best iterate ([`QuasiStaticOptions::accept_best_iterate`]).
+    SofteningFloor,
 }
+
+/// The softening floor of [`Rescue::SofteningFloor`] when the options set none.
+pub const DEFAULT_SOFTENING_FLOOR: f64 = 1e-2;
 
 /// Floating-point format of the preconditioner's factor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -328,7 +382,14 @@ impl Default for QuasiStaticOptions {
             block_tangent: true,
             crawl_attempts: 30,
             step_krylov_budget: DEFAULT_STEP_KRYLOV_BUDGET,
-            rescues: vec![Rescue::OtherPrecision, Rescue::NoExtrapolation],
+            rescues: vec![
+                Rescue::OtherPrecision,
+                Rescue::NoExtrapolation,
+                Rescue::SofteningFloor,
+            ],
+            hold_gauge: false,
+            accept_best_iterate: false,
+            softening_floor: 0.0,
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
             subtree_solves: true,
@@ -425,6 +486,13 @@ impl QuasiStaticOptions {
                 "bridge_viscosity",
                 self.bridge_viscosity.to_string(),
                 "give a multiple of the elastic stiffness diagonal > 0, e.g. 1",
+            );
+        }
+        if !(self.softening_floor.is_finite() && (0.0..=1.0).contains(&self.softening_floor)) {
+            return bad(
+                "softening_floor",
+                self.softening_floor.to_string(),
+                "give a fraction of the elastic moduli in [0, 1], e.g. 1e-3 (0: no floor)",
             );
         }
         if !(self.average_reference.is_finite() && (0.0..=1.0).contains(&self.average_reference)) {
@@ -580,6 +648,9 @@ pub struct SolverStats {
     pub worst_accepted_residual: f64,
     /// Attempts in which the stagnation fallback (secant moduli on softening facets) was used.
     pub fallbacks: usize,
+    /// Failed line searches that set or raised the softening floor
+    /// ([`QuasiStaticOptions::softening_floor`]).
+    pub floor_raises: usize,
     /// Corrections (each: one residual sweep and two CG solves).
     pub iterations: usize,
     /// Residual evaluations (facet sweeps with the law).
@@ -706,6 +777,8 @@ pub struct QuasiStaticSolver {
     /// Pseudo-viscous diagonal of the active bridge (module doc, "Bridge"); used when
     /// `bridging`.
     shift: Vec<f64>,
+    /// Current softening floor of the attempt (0: none; `QuasiStaticOptions::softening_floor`).
+    floor_now: f64,
     bridging: bool,
     /// Relative plain residual (without the pseudo-viscous term) of the last committed
     /// pseudo step.
@@ -732,6 +805,28 @@ struct Work {
     basis: Vec<Vec<f64>>,
     cg_z: Vec<f64>,
     cg_ap: Vec<f64>,
+}
+
+/// Trace: the crossings whose trial branch jumps from the committed one (new ruptures, pull-
+/// outs, debonding drops) and the largest change of a crossing's force, N.
+fn trace_fiber_events(sys: &StructuralSystem) -> String {
+    use ldpmf_constitutive::fiber::CrossingRegime as R;
+    let Some(fb) = sys.model.fibers() else {
+        return String::from("-");
+    };
+    let (mut rup, mut out, mut drop, mut dmax) = (0, 0, 0, 0.0f64);
+    for (t, c) in fb.trial_responses().iter().zip(fb.committed_responses()) {
+        let d = t.force_n - c.force_n;
+        dmax = dmax.max(d.dot(d).sqrt());
+        let hard = matches!(c.regime, R::Embedded | R::RigidBond);
+        match t.regime {
+            R::Ruptured if c.regime != R::Ruptured => rup += 1,
+            R::PulledOut if c.regime != R::PulledOut => out += 1,
+            R::ShortSidePullout | R::LongSidePullout if hard => drop += 1,
+            _ => {}
+        }
+    }
+    format!("rupt {rup} out {out} drop {drop} max dF {dmax:.1}")
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -870,6 +965,7 @@ impl QuasiStaticSolver {
             refactor_pending: false,
             softening_secant: false,
             shift: vec![0.0; n],
+            floor_now: 0.0,
             stiffness_diagonal,
             bridging: false,
             bridge_plain_rel: f64::INFINITY,
@@ -914,6 +1010,42 @@ impl QuasiStaticSolver {
 
     fn gauge_of(&self, q: &[f64], lambda: f64) -> f64 {
         self.c_q.iter().map(|(j, w)| w * q[*j]).sum::<f64>() + self.c_lambda * lambda
+    }
+
+    /// Puts the trial state (`self.w.qt`, `lambda`) back on the control value τ along
+    /// [−b_M; 1], b_M = M⁻¹ k_λ of the current correction: the last row of the bordered
+    /// preconditioner is the gauge row itself, so P⁻¹ [0; δ] corrects the gauge misfit δ
+    /// exactly, and with b_M at hand it costs one pass over the unknowns.
+    fn hold_gauge(&mut self, tau: f64, lambda: &mut f64) {
+        let delta = tau - self.gauge_of(&self.w.qt, *lambda);
+        let cb: f64 = self.c_q.iter().map(|(j, w)| w * self.w.bm[*j]).sum();
+        let denom = self.c_lambda - cb;
+        if delta == 0.0 || denom == 0.0 || !denom.is_finite() {
+            return;
+        }
+        let xl = delta / denom;
+        for (t, b) in self.w.qt.iter_mut().zip(&self.w.bm) {
+            *t -= xl * b;
+        }
+        *lambda += xl;
+    }
+
+    /// Sets the softening floor of the attempt (`QuasiStaticOptions::softening_floor`) or
+    /// raises it × 10, up to the elastic moduli; the factor is then refactored. False when
+    /// there is no floor to set or raise.
+    fn raise_floor(&mut self) -> bool {
+        let f0 = self.options.softening_floor;
+        if f0 <= 0.0 || self.floor_now >= 1.0 {
+            return false;
+        }
+        self.floor_now = if self.floor_now > 0.0 {
+            (10.0 * self.floor_now).min(1.0)
+        } else {
+            f0
+        };
+        self.stats.floor_raises += 1;
+        self.refactor_pending = true;
+        true
     }
 
     fn refactor(&mut self, sys: &StructuralSystem) -> Result<(), QuasiStaticError> {
@@ -1178,7 +1310,20 @@ impl QuasiStaticSolver {
         self.update_moduli(sys);
         if self.options.linearization == Linearization::Tangent {
             trial_tangents_into(&sys.model, self.options.fiber_tangent, &mut self.tangents);
-            if self.softening_secant {
+            if self.floor_now > 0.0 {
+                // Softening floor: facets whose tangent has a diagonal entry below the floor
+                // take their secant moduli raised to it.
+                let (en, et) = (
+                    self.elastic.normal * self.floor_now,
+                    self.elastic.tangential * self.floor_now,
+                );
+                for (t, m) in self.tangents.iter_mut().zip(&self.moduli) {
+                    let d = &t.stress_per_strain;
+                    if d[(0, 0)] < en || d[(1, 1)] < et || d[(2, 2)] < et {
+                        *t = FacetTangent::diagonal(m.normal.max(en), m.tangential.max(et));
+                    }
+                }
+            } else if self.softening_secant {
                 // Stagnation fallback: softening facets (a negative diagonal tangent) take
                 // their secant moduli, i.e. the stiffness of unloading to the origin, which
                 // stops the loading/unloading cycling of the non-smooth law.
@@ -1226,17 +1371,30 @@ impl QuasiStaticSolver {
         let mut best = f64::INFINITY;
         let mut since_best = 0;
         self.softening_secant = false;
+        self.floor_now = 0.0;
         self.best_rel = f64::INFINITY;
+        // The predictor is a candidate too (an extrapolated increment keeps the gauge on τ).
+        let g0 = self.gauge_of(&self.w.qt, lambda);
+        if self.options.accept_best_iterate
+            && rel.is_finite()
+            && (g0 - tau).abs() <= 1e-9 * tau.abs().max(1e-3)
+        {
+            self.best_rel = rel;
+            self.best_lambda = lambda;
+            self.w.q_best.copy_from_slice(&self.w.qt);
+        }
         let forcing = self.options.krylov_forcing_max;
         self.krylov_tolerance = if forcing > 0.0 {
             forcing
         } else {
             self.options.cg_tolerance
         };
+        let mut last_it = 0;
         for it in 1..=self.options.max_iterations {
             if !rel.is_finite() {
                 break;
             }
+            last_it = it;
             self.stats.iterations += 1;
             self.linearize(sys)?;
             if self.refactor_pending {
@@ -1271,6 +1429,24 @@ impl QuasiStaticSolver {
                 a.fill(0.0);
                 ia = self.gmres(sys, &mut a)?;
             }
+            if ia.is_none() && self.raise_floor() {
+                // Still no solve: the tangent is far from the factor's positive matrix (many
+                // softened facets); once more with the softening floor set or raised.
+                self.linearize(sys)?;
+                self.refactor(sys)?;
+                self.refactor_pending = false;
+                let mut kl = std::mem::take(&mut self.w.kl);
+                let mut zero = std::mem::take(&mut self.w.qb);
+                zero.fill(0.0);
+                self.apply_k(sys, &zero, 1.0, &mut kl)?;
+                self.w.qb = zero;
+                let mut bm = std::mem::take(&mut self.w.bm);
+                self.factor.solve(&kl, &mut bm);
+                self.w.bm = bm;
+                self.w.kl = kl;
+                a.fill(0.0);
+                ia = self.gmres(sys, &mut a)?;
+            }
             if ia.unwrap_or(usize::MAX) > self.options.refactor_iterations {
                 self.refactor_pending = true;
             }
@@ -1291,6 +1467,9 @@ impl QuasiStaticSolver {
                     *t = b + alpha * d;
                 }
                 lambda = lambda_base + alpha * dl;
+                if self.options.hold_gauge {
+                    self.hold_gauge(tau, &mut lambda);
+                }
                 reaction = self.residual(sys, true, lambda)?;
                 rel = self.relative(reaction);
                 if !gauge_held || rel < rel_base {
@@ -1300,12 +1479,16 @@ impl QuasiStaticSolver {
                     best_ls = (rel, alpha);
                 }
                 if ls == self.options.line_search_steps {
+                    self.raise_floor();
                     if best_ls.1 != alpha {
                         alpha = best_ls.1;
                         for ((t, b), d) in self.w.qt.iter_mut().zip(&self.w.qb).zip(&a[..n]) {
                             *t = b + alpha * d;
                         }
                         lambda = lambda_base + alpha * dl;
+                        if self.options.hold_gauge {
+                            self.hold_gauge(tau, &mut lambda);
+                        }
                         reaction = self.residual(sys, true, lambda)?;
                         rel = self.relative(reaction);
                     }
@@ -1324,10 +1507,14 @@ impl QuasiStaticSolver {
                 self.krylov_tolerance = eta.clamp(self.options.cg_tolerance, forcing);
             }
             if self.options.trace {
+                let dq_max = self.w.a[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let misfit = self.gauge_of(&self.w.qt, lambda) - tau;
                 eprintln!(
                     "    tau {tau:.6} it {it:2} rel {rel:.3e} (from {rel_base:.3e}) alpha {alpha} \
-                     krylov {:?} dlambda {dl:.3e} R {reaction:.3}",
-                    ia
+                     krylov {:?} dlambda {dl:.3e} R {reaction:.3} |dq| {dq_max:.3e} gauge {misfit:.1e} floor {:.0e} fibers {}",
+                    ia,
+                    self.floor_now,
+                    trace_fiber_events(sys)
                 );
             }
             let g = self.gauge_of(&self.w.qt, lambda);
@@ -1366,6 +1553,30 @@ impl QuasiStaticSolver {
                     return Ok(Ok((it, cg, rel)));
                 }
                 break;
+            }
+        }
+        // However the attempt ended (stagnation, a Krylov failure, the corrections used up),
+        // its best iterate on the constraint is accepted if it is within the acceptance
+        // tolerance, as a stagnated one is.
+        if self.options.accept_best_iterate
+            && self.best_rel <= self.options.acceptance_tolerance
+            && !self.bridging
+        {
+            // (Stored only with the gauge held.)
+            let lambda = self.best_lambda;
+            let best = std::mem::take(&mut self.w.q_best);
+            self.w.qt.copy_from_slice(&best);
+            self.w.q_best = best;
+            let reaction = self.residual(sys, true, lambda)?;
+            let rel_best = self.relative(reaction);
+            let g = self.gauge_of(&self.w.qt, lambda);
+            if rel_best <= self.options.acceptance_tolerance
+                && (g - tau).abs() <= 1e-9 * tau.abs().max(1e-3)
+            {
+                let cg = self.stats.cg_iterations - cg_before;
+                self.stats.relaxed_steps += 1;
+                self.commit_step(sys, tau, lambda, reaction)?;
+                return Ok(Ok((last_it, cg, rel_best)));
             }
         }
         Ok(Err(rel))
@@ -1558,6 +1769,13 @@ impl QuasiStaticSolver {
             }
             Rescue::NoExtrapolation => self.options.extrapolate_predictor = false,
             Rescue::StagnationFallback => self.options.stagnation_fallback = true,
+            Rescue::SofteningFloor => {
+                self.options.hold_gauge = true;
+                self.options.accept_best_iterate = true;
+                if self.options.softening_floor == 0.0 {
+                    self.options.softening_floor = DEFAULT_SOFTENING_FLOOR;
+                }
+            }
         }
     }
 
@@ -1565,6 +1783,9 @@ impl QuasiStaticSolver {
     fn end_rescues(&mut self, o: &QuasiStaticOptions) {
         self.factor.set_precision(o.preconditioner_precision);
         self.options.extrapolate_predictor = o.extrapolate_predictor;
+        self.options.hold_gauge = o.hold_gauge;
+        self.options.accept_best_iterate = o.accept_best_iterate;
+        self.options.softening_floor = o.softening_floor;
         self.options.stagnation_fallback = o.stagnation_fallback;
         self.refactor_pending = true;
     }

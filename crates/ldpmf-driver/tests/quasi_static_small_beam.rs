@@ -122,25 +122,7 @@ fn quasi_static_eisenstat_walker_forcing_reaches_the_same_curve() {
     let mut b = beam();
     let (r1, s1) = run(&mut b, forced);
     eprintln!("fixed {s0:?}\nforced {s1:?}");
-    let peak = r0.iter().map(|r| r.reaction_n).fold(f64::MIN, f64::max);
-    let mut compared = 0;
-    for a in &r0 {
-        if let Some(c) = r1
-            .iter()
-            .find(|c| (c.gauges[cmod] - a.gauges[cmod]).abs() < 1e-12)
-        {
-            let d = (c.reaction_n - a.reaction_n).abs() / peak;
-            assert!(
-                d < 5e-3,
-                "CMOD {:.4} mm: {} vs {} N",
-                a.gauges[cmod],
-                c.reaction_n,
-                a.reaction_n
-            );
-            compared += 1;
-        }
-    }
-    assert!(compared >= 3, "only {compared} common CMODs");
+    assert_same_curve(&curve_of(&r0, cmod), &curve_of(&r1, cmod));
     let per =
         |s: &ldpmf_driver::quasi_static::SolverStats| s.cg_iterations as f64 / s.iterations as f64;
     assert!(
@@ -149,6 +131,109 @@ fn quasi_static_eisenstat_walker_forcing_reaches_the_same_curve() {
         per(&s1),
         per(&s0)
     );
+}
+
+/// The loads of two runs (CMOD mm, load N per converged step) at their common CMODs agree to
+/// within 0.5 % of the first run's peak (residual tolerance 1e-3), at 3 CMODs at least: the
+/// iteration path changed, not the equilibrium states.
+fn assert_same_curve(r0: &[(f64, f64)], r1: &[(f64, f64)]) {
+    let peak = r0.iter().map(|r| r.1).fold(f64::MIN, f64::max);
+    let mut compared = 0;
+    for a in r0 {
+        if let Some(c) = r1.iter().find(|c| (c.0 - a.0).abs() < 1e-12) {
+            let d = (c.1 - a.1).abs() / peak;
+            assert!(d < 5e-3, "CMOD {:.4} mm: {} vs {} N", a.0, c.1, a.1);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 3, "only {compared} common CMODs");
+}
+
+/// CMOD (gauge `cmod`) and load of every step.
+fn curve_of(recs: &[StepRecord], cmod: usize) -> Vec<(f64, f64)> {
+    recs.iter()
+        .map(|r| (r.gauges[cmod], r.reaction_n))
+        .collect()
+}
+
+/// Runs the 1 % fiber beam (`quasi_static_test_beam_sf.ron`) to CMOD `target` mm with the
+/// solver options `options` (RON fields); returns CMOD (mm) and load (N) of every step, and
+/// the statistics.
+fn run_fiber_beam(
+    options: &str,
+    target: f64,
+) -> (Vec<(f64, f64)>, ldpmf_driver::quasi_static::SolverStats) {
+    use ldpmf_driver::commands::run::{RunSettings, run_scenario_file};
+    let text = std::fs::read_to_string(root().join("data/scenarios/quasi_static_test_beam_sf.ron"))
+        .unwrap()
+        .replace(
+            "solver: QuasiStatic(control: Cmod, target_mm: 0.2)",
+            &format!(
+                "solver: QuasiStatic(control: Cmod, target_mm: {target}, options: ({options}))"
+            ),
+        )
+        .replace(
+            "fiber_material: \"../fibers/sf.ron\",",
+            &format!(
+                "fiber_material: {:?}, material: {:?},",
+                root().join("data/fibers/sf.ron"),
+                root().join("data/materials/paper_table3.ron")
+            ),
+        );
+    assert!(
+        text.contains("options: ("),
+        "the scenario's solver line changed"
+    );
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "ldpmf-qs-fiber-options-{}-{}",
+        std::process::id(),
+        RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("scenario.ron");
+    std::fs::write(&path, text).unwrap();
+    let settings = RunSettings {
+        seed: None,
+        out_dir: dir.join("out"),
+        threads: Some(2),
+        progress: false,
+        target_mm: None,
+    };
+    let r = run_scenario_file(&path, &settings).unwrap();
+    assert!(r.solver_error.is_none(), "{options}: {:?}", r.solver_error);
+    let cmod = r.curve.values("cmod_mm").unwrap();
+    let load = r.curve.values("load_n").unwrap();
+    let recs = cmod.iter().copied().zip(load.iter().copied()).collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    (recs, r.stats)
+}
+
+#[test]
+fn quasi_static_gauge_projection_keeps_the_curve() {
+    // Holding the gauge after every correction (option `hold_gauge`) changes what the line
+    // search may do after a step's first correction, not the equilibrium states: the fiber
+    // beam's curve through its peak is the same without it. (On this easy path no correction
+    // needs the line search, so the two paths differ by round-off only; the stalls it is for
+    // are measured in docs/design/quasi-static.md, "Post-peak stalls".)
+    let (r0, s0) = run_fiber_beam("hold_gauge: true, accept_best_iterate: true", 0.1);
+    let (r1, s1) = run_fiber_beam("hold_gauge: false", 0.1);
+    eprintln!("held {s0:?}\nformer {s1:?}");
+    assert_same_curve(&r0, &r1);
+    assert_eq!(s0.relaxed_steps, 0);
+}
+
+#[test]
+fn quasi_static_softening_floor_changes_the_path_not_the_curve() {
+    // Without halvings (`line_search_steps: 0`) every correction that raises the residual is a
+    // failed line search, so the softening floor is set or raised; it changes the iteration
+    // matrix only, so the fiber beam's curve through its peak is the same as without it.
+    let (r0, s0) = run_fiber_beam("line_search_steps: 0, softening_floor: 1e-3", 0.1);
+    let (r1, s1) = run_fiber_beam("line_search_steps: 0, softening_floor: 0.0", 0.1);
+    eprintln!("floored {s0:?}\nplain {s1:?}");
+    assert!(s0.floor_raises > 0, "the floor was used: {s0:?}");
+    assert_eq!(s1.floor_raises, 0);
+    assert_same_curve(&r0, &r1);
 }
 
 #[test]
@@ -247,6 +332,13 @@ fn quasi_static_options_errors_name_the_field() {
             ..base.clone()
         },
         "krylov_forcing_max",
+    );
+    bad(
+        QuasiStaticOptions {
+            softening_floor: 2.0,
+            ..base.clone()
+        },
+        "softening_floor",
     );
     bad(
         QuasiStaticOptions {
@@ -401,6 +493,12 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
     assert_eq!(two.rescues, 2);
     assert_eq!(two.rescued_steps, 0);
     assert_eq!(two.cuts, 6, "two cuts per try: 0.001 and 0.0005 mm");
+    // The default list ends with the softening floor (hold the gauge, floor the softened
+    // facets, accept the best iterate): a third try, then the stop.
+    let defaults = QuasiStaticOptions::default().rescues;
+    assert_eq!(defaults.last(), Some(&Rescue::SofteningFloor));
+    let three = attempt(defaults);
+    assert_eq!((three.rescues, three.cuts), (3, 8));
 }
 
 #[test]

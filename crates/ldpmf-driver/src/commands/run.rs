@@ -1917,8 +1917,13 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 s,
                 "Steps accepted relaxed (residual between tolerance and acceptance): {} (worst \
                  {:.2e}); rescues (another iteration path after a failure at the minimum \
-                 increment): {}, of which the step then converged: {}.\n",
-                st.relaxed_steps, st.worst_accepted_residual, st.rescues, st.rescued_steps
+                 increment): {}, of which the step then converged: {}; softening floor set or \
+                 raised after a failed line search: {} times.\n",
+                st.relaxed_steps,
+                st.worst_accepted_residual,
+                st.rescues,
+                st.rescued_steps,
+                st.floor_raises
             );
         }
         Some(x) => explicit_summary(&mut s, x, control),
