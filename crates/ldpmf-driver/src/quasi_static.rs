@@ -1030,6 +1030,22 @@ impl QuasiStaticSolver {
         *lambda += xl;
     }
 
+    /// k_λ = K·0 + k_λ·1 with the current iteration operator into `self.w.kl`, and
+    /// b_M = M⁻¹ k_λ with the current factor into `self.w.bm` (the preconditioner's load
+    /// direction, module doc, "Gauge projection").
+    fn load_direction(&mut self, sys: &StructuralSystem) -> Result<(), QuasiStaticError> {
+        let mut kl = std::mem::take(&mut self.w.kl);
+        let mut zero = std::mem::take(&mut self.w.qb);
+        zero.fill(0.0);
+        self.apply_k(sys, &zero, 1.0, &mut kl)?;
+        self.w.qb = zero;
+        let mut bm = std::mem::take(&mut self.w.bm);
+        self.factor.solve(&kl, &mut bm);
+        self.w.bm = bm;
+        self.w.kl = kl;
+        Ok(())
+    }
+
     /// Sets the softening floor of the attempt (`QuasiStaticOptions::softening_floor`) or
     /// raises it × 10, up to the elastic moduli; the factor is then refactored. False when
     /// there is no floor to set or raise.
@@ -1404,15 +1420,7 @@ impl QuasiStaticSolver {
             // Bordered correction A [Δq; Δλ] = [−r; τ − gauge] (module doc); b_M = M⁻¹ k_λ
             // for the preconditioner.
             let g_now = self.gauge_of(&self.w.qt, lambda);
-            let mut kl = std::mem::take(&mut self.w.kl);
-            let mut zero = std::mem::take(&mut self.w.qb);
-            zero.fill(0.0);
-            self.apply_k(sys, &zero, 1.0, &mut kl)?;
-            self.w.qb = zero;
-            let mut bm = std::mem::take(&mut self.w.bm);
-            self.factor.solve(&kl, &mut bm);
-            self.w.bm = bm;
-            self.w.kl = kl;
+            self.load_direction(sys)?;
             for i in 0..n {
                 self.w.rhs[i] = -self.w.r[i];
             }
@@ -1435,15 +1443,7 @@ impl QuasiStaticSolver {
                 self.linearize(sys)?;
                 self.refactor(sys)?;
                 self.refactor_pending = false;
-                let mut kl = std::mem::take(&mut self.w.kl);
-                let mut zero = std::mem::take(&mut self.w.qb);
-                zero.fill(0.0);
-                self.apply_k(sys, &zero, 1.0, &mut kl)?;
-                self.w.qb = zero;
-                let mut bm = std::mem::take(&mut self.w.bm);
-                self.factor.solve(&kl, &mut bm);
-                self.w.bm = bm;
-                self.w.kl = kl;
+                self.load_direction(sys)?;
                 a.fill(0.0);
                 ia = self.gmres(sys, &mut a)?;
             }
