@@ -1012,14 +1012,25 @@ impl QuasiStaticSolver {
         self.c_q.iter().map(|(j, w)| w * q[*j]).sum::<f64>() + self.c_lambda * lambda
     }
 
+    /// The state (q, λ) is on the control value τ (to 1e-9 of it, at least 1e-12 mm).
+    fn on_gauge(&self, q: &[f64], lambda: f64, tau: f64) -> bool {
+        (self.gauge_of(q, lambda) - tau).abs() <= 1e-9 * tau.abs().max(1e-3)
+    }
+
+    /// c_λ − c_qᵀ b_M: the gauge's response to the load factor through the preconditioner
+    /// (b_M = M⁻¹ k_λ of the current correction).
+    fn gauge_response(&self) -> f64 {
+        let cb: f64 = self.c_q.iter().map(|(j, w)| w * self.w.bm[*j]).sum();
+        self.c_lambda - cb
+    }
+
     /// Puts the trial state (`self.w.qt`, `lambda`) back on the control value τ along
     /// [−b_M; 1], b_M = M⁻¹ k_λ of the current correction: the last row of the bordered
     /// preconditioner is the gauge row itself, so P⁻¹ [0; δ] corrects the gauge misfit δ
     /// exactly, and with b_M at hand it costs one pass over the unknowns.
     fn hold_gauge(&mut self, tau: f64, lambda: &mut f64) {
         let delta = tau - self.gauge_of(&self.w.qt, *lambda);
-        let cb: f64 = self.c_q.iter().map(|(j, w)| w * self.w.bm[*j]).sum();
-        let denom = self.c_lambda - cb;
+        let denom = self.gauge_response();
         if delta == 0.0 || denom == 0.0 || !denom.is_finite() {
             return;
         }
@@ -1192,8 +1203,7 @@ impl QuasiStaticSolver {
         self.factor.solve(rq, zq);
         self.stats.precondition_s += t0.elapsed().as_secs_f64();
         let ct: f64 = self.c_q.iter().map(|(j, w)| w * zq[*j]).sum();
-        let cb: f64 = self.c_q.iter().map(|(j, w)| w * self.w.bm[*j]).sum();
-        let xl = (rl[0] - ct) / (self.c_lambda - cb);
+        let xl = (rl[0] - ct) / self.gauge_response();
         for (zi, bi) in zq.iter_mut().zip(&self.w.bm) {
             *zi -= xl * bi;
         }
@@ -1390,10 +1400,9 @@ impl QuasiStaticSolver {
         self.floor_now = 0.0;
         self.best_rel = f64::INFINITY;
         // The predictor is a candidate too (an extrapolated increment keeps the gauge on τ).
-        let g0 = self.gauge_of(&self.w.qt, lambda);
         if self.options.accept_best_iterate
             && rel.is_finite()
-            && (g0 - tau).abs() <= 1e-9 * tau.abs().max(1e-3)
+            && self.on_gauge(&self.w.qt, lambda, tau)
         {
             self.best_rel = rel;
             self.best_lambda = lambda;
@@ -1456,7 +1465,7 @@ impl QuasiStaticSolver {
             }
             let dl = a[n];
             // Line search on the residual (only once the gauge constraint holds).
-            let gauge_held = (g_now - tau).abs() <= 1e-9 * tau.abs().max(1e-3);
+            let gauge_held = self.on_gauge(&self.w.qt, lambda, tau);
             self.w.qb.copy_from_slice(&self.w.qt);
             let (lambda_base, rel_base) = (lambda, rel);
             let mut alpha = 1.0;
@@ -1517,8 +1526,7 @@ impl QuasiStaticSolver {
                     trace_fiber_events(sys)
                 );
             }
-            let g = self.gauge_of(&self.w.qt, lambda);
-            let gauge_ok = (g - tau).abs() <= 1e-9 * tau.abs().max(1e-3);
+            let gauge_ok = self.on_gauge(&self.w.qt, lambda, tau);
             if rel <= self.options.tolerance && gauge_ok {
                 let cg = self.stats.cg_iterations - cg_before;
                 self.commit_step(sys, tau, lambda, reaction)?;
@@ -1569,9 +1577,8 @@ impl QuasiStaticSolver {
             self.w.q_best = best;
             let reaction = self.residual(sys, true, lambda)?;
             let rel_best = self.relative(reaction);
-            let g = self.gauge_of(&self.w.qt, lambda);
             if rel_best <= self.options.acceptance_tolerance
-                && (g - tau).abs() <= 1e-9 * tau.abs().max(1e-3)
+                && self.on_gauge(&self.w.qt, lambda, tau)
             {
                 let cg = self.stats.cg_iterations - cg_before;
                 self.stats.relaxed_steps += 1;
