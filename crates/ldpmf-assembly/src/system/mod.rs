@@ -343,9 +343,52 @@ struct SystemBuffers {
     fz: Vec<f64>,
     u_ldpm: Vec<NodeDofs>,
     f_ldpm: Vec<NodeLoad>,
+    fe: EndZoneForces,
+}
+
+/// Buffers of the FE end zones' internal forces in component space: the residual and the
+/// stiffness products evaluate them the same way ([`EndZoneForces::write_components`]).
+#[derive(Debug, Clone)]
+pub(crate) struct EndZoneForces {
+    /// FE node displacements of the last evaluation, mm.
     u_fe: Vec<Vector3<f64>>,
     f_fe: Vec<Vector3<f64>>,
-    fe_workspace: Option<crate::fe::FeWorkspace>,
+    workspace: Option<crate::fe::FeWorkspace>,
+}
+
+impl EndZoneForces {
+    /// Buffers for `n_fe` FE nodes of `end_zones`.
+    pub(crate) fn new(end_zones: Option<&EndZones>, n_fe: usize) -> Self {
+        Self {
+            u_fe: vec![Vector3::zeros(); n_fe],
+            f_fe: vec![Vector3::zeros(); n_fe],
+            workspace: end_zones.map(|e| e.mesh.workspace()),
+        }
+    }
+
+    /// The FE forces K_FE u_FE of the component displacements `z` into their slots of `fz`
+    /// (N; nothing without end zones), then zero on the governing nodes of `layout`.
+    pub(crate) fn write_components(
+        &mut self,
+        end_zones: Option<&EndZones>,
+        layout: &map::Layout,
+        z: &[f64],
+        fz: &mut [f64],
+    ) -> Result<(), SystemError> {
+        if let (Some(ez), Some(ws)) = (end_zones, self.workspace.as_mut()) {
+            let off = layout.fe_offset();
+            for (m, u) in self.u_fe.iter_mut().enumerate() {
+                let s = &z[off + 3 * m..off + 3 * m + 3];
+                *u = Vector3::new(s[0], s[1], s[2]);
+            }
+            ez.mesh.internal_forces(&self.u_fe, &mut self.f_fe, ws)?;
+            for (m, f) in self.f_fe.iter().enumerate() {
+                fz[off + 3 * m..off + 3 * m + 3].copy_from_slice(f.as_slice());
+            }
+        }
+        fz[layout.governing_offset()..].fill(0.0);
+        Ok(())
+    }
 }
 
 impl StructuralSystem {
@@ -387,9 +430,7 @@ impl StructuralSystem {
             fz: vec![0.0; layout.len()],
             u_ldpm: vec![NodeDofs::default(); layout.n_ldpm],
             f_ldpm: vec![NodeLoad::ZERO; layout.n_ldpm],
-            u_fe: vec![Vector3::zeros(); n_fe],
-            f_fe: vec![Vector3::zeros(); n_fe],
-            fe_workspace: end_zones.as_ref().map(|e| e.mesh.workspace()),
+            fe: EndZoneForces::new(end_zones.as_ref(), n_fe),
         };
         Ok(Self {
             model,
@@ -442,18 +483,7 @@ impl StructuralSystem {
             o[4] = f.moment.y;
             o[5] = f.moment.z;
         }
-        if let (Some(ez), Some(ws)) = (&self.end_zones, b.fe_workspace.as_mut()) {
-            let off = lay.fe_offset();
-            for (m, u) in b.u_fe.iter_mut().enumerate() {
-                let z = &b.z[off + 3 * m..off + 3 * m + 3];
-                *u = Vector3::new(z[0], z[1], z[2]);
-            }
-            ez.mesh.internal_forces(&b.u_fe, &mut b.f_fe, ws)?;
-            for (m, f) in b.f_fe.iter().enumerate() {
-                b.fz[off + 3 * m..off + 3 * m + 3].copy_from_slice(f.as_slice());
-            }
-        }
-        b.fz[lay.governing_offset()..].fill(0.0);
+        b.fe.write_components(self.end_zones.as_ref(), &lay, &b.z, &mut b.fz)?;
         self.map.transpose_apply(&b.fz, residual);
         Ok(self.map.reaction(&b.fz))
     }
@@ -478,7 +508,7 @@ impl StructuralSystem {
 
     /// FE node displacements of the last evaluation (empty without end zones).
     pub fn fe_displacements(&self) -> &[Vector3<f64>] {
-        &self.buffers.u_fe
+        &self.buffers.fe.u_fe
     }
 
     /// Gauge `k` as a linear function of (q, λ): (c_q sparse, c_λ), from c_z through the map.
@@ -489,7 +519,7 @@ impl StructuralSystem {
     /// Strain energy of the FE end zones at the last evaluation, N mm (0 without).
     pub fn fe_strain_energy(&self) -> Result<f64, SystemError> {
         match &self.end_zones {
-            Some(ez) => Ok(ez.mesh.strain_energy(&self.buffers.u_fe)?),
+            Some(ez) => Ok(ez.mesh.strain_energy(&self.buffers.fe.u_fe)?),
             None => Ok(0.0),
         }
     }

@@ -18,7 +18,7 @@ use ldpmf_constitutive::matrix::{FacetStrain, FacetStress};
 use super::block_tangent::BlockTangent;
 use super::tangent::FacetTangent;
 
-use super::{StructuralSystem, SystemError};
+use super::{EndZoneForces, StructuralSystem, SystemError};
 
 /// Facet moduli of a whole system (one per LDPM facet).
 pub type SystemModuli = Vec<FacetModuli>;
@@ -35,9 +35,7 @@ pub struct StiffnessOperator {
     fz: Vec<f64>,
     facet_loads: Vec<FacetNodalLoads>,
     node_loads: Vec<NodeLoad>,
-    u_fe: Vec<Vector3<f64>>,
-    f_fe: Vec<Vector3<f64>>,
-    fe_workspace: Option<crate::fe::FeWorkspace>,
+    fe: EndZoneForces,
 }
 
 impl StiffnessOperator {
@@ -50,9 +48,7 @@ impl StiffnessOperator {
             fz: vec![0.0; nz],
             facet_loads: vec![FacetNodalLoads::default(); sys.model.n_facets()],
             node_loads: vec![NodeLoad::ZERO; sys.model.n_nodes()],
-            u_fe: vec![Vector3::zeros(); n_fe],
-            f_fe: vec![Vector3::zeros(); n_fe],
-            fe_workspace: sys.end_zones.as_ref().map(|e| e.mesh.workspace()),
+            fe: EndZoneForces::new(sys.end_zones.as_ref(), n_fe),
         }
     }
 
@@ -157,19 +153,8 @@ impl StiffnessOperator {
         sys: &StructuralSystem,
         y: &mut [f64],
     ) -> Result<(), SystemError> {
-        let lay = sys.layout();
-        if let (Some(ez), Some(ws)) = (&sys.end_zones, self.fe_workspace.as_mut()) {
-            let off = lay.fe_offset();
-            for (m, u) in self.u_fe.iter_mut().enumerate() {
-                let s = &self.z[off + 3 * m..off + 3 * m + 3];
-                *u = Vector3::new(s[0], s[1], s[2]);
-            }
-            ez.mesh.internal_forces(&self.u_fe, &mut self.f_fe, ws)?;
-            for (m, f) in self.f_fe.iter().enumerate() {
-                self.fz[off + 3 * m..off + 3 * m + 3].copy_from_slice(f.as_slice());
-            }
-        }
-        self.fz[lay.governing_offset()..].fill(0.0);
+        self.fe
+            .write_components(sys.end_zones.as_ref(), sys.layout(), &self.z, &mut self.fz)?;
         sys.map.transpose_apply(&self.fz, y);
         Ok(())
     }
