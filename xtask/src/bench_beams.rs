@@ -203,6 +203,42 @@ pub fn read_fpz(path: &Path) -> Vec<FpzRead> {
         .collect()
 }
 
+/// EN 14651 (§ on the conversion of CMOD into deflection): in flexure the load-point
+/// deflection of the standard prism is δ = 0.85 CMOD + 0.04 mm (the two halves rotating about
+/// the crack; the campaign's runs: δ / CMOD 0.80–0.90 at CMOD 4 mm).
+pub const EN14651_DEFLECTION_PER_CMOD: f64 = 0.85;
+/// The offset of that relation, mm.
+pub const EN14651_DEFLECTION_OFFSET_MM: f64 = 0.04;
+/// A run has *left flexure* at the first step, from CMOD [`FLEXURE_CHECK_FROM_MM`] on, whose
+/// load-point deflection exceeds this multiple of the EN 14651 relation: the loading pin then
+/// moves by another mechanism than the opening crack (MS2-10 seed 1 of the 2026-12-24
+/// campaign: δ 34 mm at CMOD 2.7 mm; docs/design/bench-paper.md).
+pub const FLEXURE_DEFLECTION_LIMIT: f64 = 2.0;
+/// CMOD from which the flexure check applies, mm (below it the elastic deflection and the
+/// crack's formation make δ / CMOD larger: up to 2.1 before CMOD 0.5 mm in the campaign).
+pub const FLEXURE_CHECK_FROM_MM: f64 = 0.5;
+
+/// The index of the first sample of a curve (CMOD, load-point deflection, mm) that has left
+/// flexure ([`FLEXURE_DEFLECTION_LIMIT`]); `None` if none has.
+pub fn left_flexure(cmod_mm: &[f64], deflection_mm: &[f64]) -> Option<usize> {
+    cmod_mm.iter().zip(deflection_mm).position(|(&c, &d)| {
+        c >= FLEXURE_CHECK_FROM_MM
+            && d > FLEXURE_DEFLECTION_LIMIT
+                * (EN14651_DEFLECTION_PER_CMOD * c + EN14651_DEFLECTION_OFFSET_MM)
+    })
+}
+
+/// Where a run left flexure ([`left_flexure`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LeftFlexure {
+    /// CMOD of the first sample that left flexure, mm.
+    pub cmod_mm: f64,
+    /// Its load-point deflection, mm.
+    pub deflection_mm: f64,
+    /// The largest CMOD the run reached, mm.
+    pub reached_mm: f64,
+}
+
 /// The beam-specific results of one run, all computed from its files.
 #[derive(Debug, Clone)]
 pub struct BeamRun {
@@ -219,10 +255,33 @@ pub struct BeamRun {
     pub plane: Option<[f64; 3]>,
     /// FPZ outputs reached.
     pub fpz: Vec<FpzRead>,
+    /// Where the run left flexure, if it did: its curve (and so its EN 14651 values) ends
+    /// before that sample.
+    pub left_flexure: Option<LeftFlexure>,
 }
 
 impl BeamRun {
-    fn from_run(run: RunRecord) -> Self {
+    fn from_run(mut run: RunRecord) -> Self {
+        let left_flexure = History::read_csv(&run.dir.join("curve.csv"))
+            .ok()
+            .and_then(|h| {
+                let c = h.values("cmod_mm")?;
+                let d = h.values("deflection_mm")?;
+                let i = left_flexure(&c, &d)?;
+                let at = LeftFlexure {
+                    cmod_mm: c[i],
+                    deflection_mm: d[i],
+                    reached_mm: run.reached_mm(),
+                };
+                Some((i, at))
+            });
+        if let Some((i, _)) = left_flexure {
+            // The curve's rows are those of curve.csv: keep the samples before the first one
+            // out of flexure.
+            run.x_mm.truncate(i);
+            run.load_n.truncate(i);
+        }
+        let left_flexure = left_flexure.map(|(_, at)| at);
         let en14651 = en14651::evaluate(&run.x_mm, &run.load_n, &En14651Specimen::default()).ok();
         let bands = read_bands(&run.dir.join("fibers_bands.csv"));
         let bands_at_fig6 = read_bands_at(&run.dir.join("fibers_bands_at.csv"), RATIO_CMOD_MM);
@@ -235,6 +294,7 @@ impl BeamRun {
             bands_at_fig6,
             plane,
             fpz,
+            left_flexure,
         }
     }
 
@@ -621,6 +681,31 @@ fn report(
             )
         })
         .collect();
+    let out_of_flexure: Vec<String> = beams
+        .iter()
+        .flat_map(|(_, runs)| runs.iter())
+        .filter_map(|r| {
+            let l = r.left_flexure?;
+            Some(format!(
+                "{} seed {}: at CMOD {:.4} mm the load-point deflection is {:.3} mm, more than \
+                 {FLEXURE_DEFLECTION_LIMIT} × (0.85 CMOD + 0.04 mm), the EN 14651 relation of \
+                 flexure (the run went on to CMOD {:.4} mm)",
+                r.run.meta.mix, r.run.meta.seed, l.cmod_mm, l.deflection_mm, l.reached_mm
+            ))
+        })
+        .collect();
+    if !out_of_flexure.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Runs that left flexure** (the loading pin moves by another mechanism than the \
+             opening crack; their curves end, and their values are left out, from that step on; \
+             the fiber counts are those of the last converged step):\n"
+        );
+        for f in &out_of_flexure {
+            let _ = writeln!(s, "- {f}");
+        }
+        s.push('\n');
+    }
     if !failed.is_empty() {
         let _ = writeln!(
             s,
@@ -1015,6 +1100,23 @@ mod tests {
         assert!((n("en14651_sf20.ron").unwrap() - 31.035).abs() < 0.01);
         assert!((n("en14651_ms2_5.ron").unwrap() - 64.11).abs() < 0.01);
         assert_eq!(n("en14651_plain.ron"), None);
+    }
+
+    #[test]
+    fn en14651_flexure_check() {
+        // Flexure: δ = 0.85 CMOD + 0.04 mm (EN 14651), with an elastic excess before 0.5 mm.
+        let cmod: Vec<f64> = (0..=40).map(|k| 0.1 * k as f64).collect();
+        let mut defl: Vec<f64> = cmod.iter().map(|c| 0.85 * c + 0.04).collect();
+        defl[2] = 2.5 * (0.85 * cmod[2] + 0.04); // CMOD 0.2 mm: before the check applies
+        assert_eq!(left_flexure(&cmod, &defl), None);
+        // The pin runs away from CMOD 1.7 mm on (the MS2-10 seed 1 case).
+        for (d, c) in defl.iter_mut().zip(&cmod).skip(17) {
+            *d += 15.0 * (c - 1.6);
+        }
+        // CMOD 1.6 mm: still 0.85 CMOD + 0.04 = 1.40 mm; CMOD 1.7 mm: 1.485 + 1.5 = 2.985 mm,
+        // above 2 × 1.485 = 2.970 mm.
+        assert_eq!(left_flexure(&cmod, &defl), Some(17));
+        assert_eq!(left_flexure(&cmod[..17], &defl[..17]), None);
     }
 
     #[test]
