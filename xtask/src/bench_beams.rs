@@ -262,19 +262,17 @@ pub struct BeamRun {
 
 impl BeamRun {
     fn from_run(mut run: RunRecord) -> Self {
-        let left_flexure = History::read_csv(&run.dir.join("curve.csv"))
-            .ok()
-            .and_then(|h| {
-                let c = h.values("cmod_mm")?;
-                let d = h.values("deflection_mm")?;
-                let i = left_flexure(&c, &d)?;
-                let at = LeftFlexure {
-                    cmod_mm: c[i],
-                    deflection_mm: d[i],
-                    reached_mm: run.reached_mm(),
-                };
-                Some((i, at))
-            });
+        let left_flexure = (|| {
+            let c = run.curve.values("cmod_mm")?;
+            let d = run.curve.values("deflection_mm")?;
+            let i = left_flexure(&c, &d)?;
+            let at = LeftFlexure {
+                cmod_mm: c[i],
+                deflection_mm: d[i],
+                reached_mm: run.reached_mm(),
+            };
+            Some((i, at))
+        })();
         if let Some((i, _)) = left_flexure {
             // The curve's rows are those of curve.csv: keep the samples before the first one
             // out of flexure.
@@ -688,8 +686,9 @@ fn report(
             let l = r.left_flexure?;
             Some(format!(
                 "{} seed {}: at CMOD {:.4} mm the load-point deflection is {:.3} mm, more than \
-                 {FLEXURE_DEFLECTION_LIMIT} × (0.85 CMOD + 0.04 mm), the EN 14651 relation of \
-                 flexure (the run went on to CMOD {:.4} mm)",
+                 {FLEXURE_DEFLECTION_LIMIT} × ({EN14651_DEFLECTION_PER_CMOD} CMOD + \
+                 {EN14651_DEFLECTION_OFFSET_MM} mm), the EN 14651 relation of flexure (the run \
+                 went on to CMOD {:.4} mm)",
                 r.run.meta.mix, r.run.meta.seed, l.cmod_mm, l.deflection_mm, l.reached_mm
             ))
         })

@@ -121,6 +121,9 @@ pub struct RunRecord {
     pub x_mm: Vec<f64>,
     /// Load, N.
     pub load_n: Vec<f64>,
+    /// The whole curve as the run wrote it (`curve.csv`; empty if the run did not start), for
+    /// the columns besides the abscissa and the load.
+    pub curve: History,
 }
 
 impl RunRecord {
@@ -196,6 +199,7 @@ pub fn run_one(
                 dir: dir.to_path_buf(),
                 x_mm: x,
                 load_n: y,
+                curve: r.curve.clone(),
             }
         }
         Err(e) => {
@@ -211,6 +215,7 @@ pub fn run_one(
                 dir: dir.to_path_buf(),
                 x_mm: Vec::new(),
                 load_n: Vec::new(),
+                curve: History::default(),
             }
         }
     };
@@ -332,18 +337,13 @@ fn read_run(dir: &Path, mix: &str, seed: u64, target_mm: f64, abscissa: &str) ->
                 dir.join("bench_run.ron").display()
             )),
         });
-    let (x, y) = match History::read_csv(&dir.join("curve.csv")) {
-        Ok(h) => (
-            h.values(abscissa).unwrap_or_default(),
-            h.values("load_n").unwrap_or_default(),
-        ),
-        Err(_) => (Vec::new(), Vec::new()),
-    };
+    let curve = History::read_csv(&dir.join("curve.csv")).unwrap_or_default();
     RunRecord {
         meta,
         dir: dir.to_path_buf(),
-        x_mm: x,
-        load_n: y,
+        x_mm: curve.values(abscissa).unwrap_or_default(),
+        load_n: curve.values("load_n").unwrap_or_default(),
+        curve,
     }
 }
 
