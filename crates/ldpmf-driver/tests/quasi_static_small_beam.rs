@@ -27,7 +27,7 @@ fn beam() -> BeamSystem {
         span_mm: 90.0,
         support_width_mm: 6.0,
         loading_width_mm: 6.0,
-        end_zones: None,
+        ..BeamTest::default()
     };
     build_beam(&meso, params, &test).unwrap()
 }
@@ -163,9 +163,27 @@ fn run_fiber_beam(
     options: &str,
     target: f64,
 ) -> (Vec<(f64, f64)>, ldpmf_driver::quasi_static::SolverStats) {
+    run_fiber_beam_test(SF_BEAM_TEST, options, target)
+}
+
+/// The test line of `quasi_static_test_beam_sf.ron`.
+const SF_BEAM_TEST: &str = "test: Beam(span_mm: 90.0)";
+
+/// [`run_fiber_beam`] with the scenario's test line replaced by `test`.
+fn run_fiber_beam_test(
+    test: &str,
+    options: &str,
+    target: f64,
+) -> (Vec<(f64, f64)>, ldpmf_driver::quasi_static::SolverStats) {
     use ldpmf_driver::commands::run::{RunSettings, run_scenario_file};
     let text = std::fs::read_to_string(root().join("data/scenarios/quasi_static_test_beam_sf.ron"))
-        .unwrap()
+        .unwrap();
+    assert!(
+        text.contains(SF_BEAM_TEST),
+        "the scenario's test line changed"
+    );
+    let text = text
+        .replace(SF_BEAM_TEST, test)
         .replace(
             "solver: QuasiStatic(control: Cmod, target_mm: 0.2)",
             &format!(
@@ -228,8 +246,13 @@ fn quasi_static_softening_floor_changes_the_path_not_the_curve() {
     // Without halvings (`line_search_steps: 0`) every correction that raises the residual is a
     // failed line search, so the softening floor is set or raised; it changes the iteration
     // matrix only, so the fiber beam's curve through its peak is the same as without it.
-    let (r0, s0) = run_fiber_beam("line_search_steps: 0, softening_floor: 1e-3", 0.1);
-    let (r1, s1) = run_fiber_beam("line_search_steps: 0, softening_floor: 0.0", 0.1);
+    // The comparison needs a path that converges without the floor, and the rescues would
+    // set it. It runs on the whole-width CMOD gauge, on which this beam's floorless path passes
+    // the peak without a rescue. With the default mid-width gauge it needs two rescues, which
+    // set the floor, and without them it stops at CMOD 0.0985 mm.
+    let test = "test: Beam(span_mm: 90.0, cmod_gauge_width_mm: 30.0)";
+    let (r0, s0) = run_fiber_beam_test(test, "line_search_steps: 0, softening_floor: 1e-3", 0.1);
+    let (r1, s1) = run_fiber_beam_test(test, "line_search_steps: 0, softening_floor: 0.0", 0.1);
     eprintln!("floored {s0:?}\nplain {s1:?}");
     assert!(s0.floor_raises > 0, "the floor was used: {s0:?}");
     assert_eq!(s1.floor_raises, 0);

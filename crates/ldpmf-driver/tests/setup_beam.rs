@@ -331,3 +331,109 @@ fn en14651_hybrid_beam_elastic_size_and_time() {
     );
     assert!(r.residual_max < 1e-9 * r.rhs_max * r.lambda);
 }
+
+/// The CMOD gauge (module doc of `setup::beam`, "Gauges") averages u_x of the notch-lip nodes
+/// within `cmod_gauge_width_mm` of the mid-width: by default half the width, so that the corner
+/// particles of the notch mouth on the side faces (three free faces; a freed one drifts without
+/// bound, docs/design/bench-paper.md) are not in it. The whole width brings them back, and on an
+/// elastic beam, which does not twist, both read the same opening to a few per cent.
+#[test]
+fn cmod_gauge_averages_the_mid_width_lip_nodes() {
+    use ldpmf_assembly::system::SystemNode;
+    let scenario = Scenario::from_file(&data("scenarios/small_beam_setup_test.ron")).unwrap();
+    let spec = beam_mesostructure_spec(&scenario.mesostructure_spec(), &all_ldpm_test()).unwrap();
+    let meso = Mesostructure::generate(&spec).unwrap();
+    let width = 40.0;
+    let lip_nodes = |test: &BeamTest| -> (Vec<Point3<f64>>, f64) {
+        let mut beam = build_beam(&meso, elastic_params(), test).unwrap();
+        let x = beam.system.model.nodes.clone();
+        let gauge = &beam.system.spec.gauges[beam.cmod];
+        let mut pts = Vec::new();
+        let (mut plus, mut minus) = (0.0, 0.0);
+        for (d, w) in &gauge.terms {
+            let SystemNode::Ldpm(n) = d.node else {
+                panic!("a CMOD term on an FE node")
+            };
+            pts.push(x[n]);
+            if *w > 0.0 { plus += w } else { minus += w }
+        }
+        assert!(
+            (plus - 1.0).abs() < 1e-12 && (minus + 1.0).abs() < 1e-12,
+            "{plus} {minus}"
+        );
+        let r = elastic_response(&mut beam.system, 1.0).unwrap();
+        let cmod = r.gauges[beam.cmod];
+        // The lips of the elastic beam move as one edge each: no outlier at the tolerance of
+        // `ldpmf run`'s gauge check (0.05 mm + 5 % of the CMOD), the largest offset (measured
+        // 5.7 % of the CMOD, a side-face corner) below 10 % of the CMOD, and with a zero
+        // tolerance every node but the medians listed, in the gauge exactly when the gauge
+        // averages it.
+        let check = beam.lip_outliers(0.05 + 0.05 * cmod);
+        assert!(check.is_empty(), "{check:?}");
+        let all = beam.lip_outliers(0.0);
+        assert!(all.len() + 2 >= beam.notch_lips[0].len() + beam.notch_lips[1].len());
+        let largest = all.iter().map(|o| o.offset_mm.abs()).fold(0.0, f64::max);
+        println!(
+            "largest lip offset {largest:.5} mm = {:.2} % of the CMOD",
+            100.0 * largest / cmod
+        );
+        assert!(largest < 0.1 * cmod);
+        for o in &all {
+            assert_eq!(o.in_gauge, pts.contains(&x[o.node]), "{o:?}");
+        }
+        (pts, cmod)
+    };
+    let (mid, cmod_mid) = lip_nodes(&all_ldpm_test());
+    let (all, cmod_all) = lip_nodes(&BeamTest {
+        cmod_gauge_width_mm: Some(width),
+        ..all_ldpm_test()
+    });
+    println!(
+        "mid-width gauge: {} nodes, CMOD {cmod_mid:.6} mm; whole width: {} nodes, CMOD \
+         {cmod_all:.6} mm ({:+.2} %)",
+        mid.len(),
+        all.len(),
+        100.0 * (cmod_mid / cmod_all - 1.0)
+    );
+    assert!(
+        mid.len() >= 2,
+        "both lips have nodes in the mid-width gauge"
+    );
+    for p in &mid {
+        assert!(p.z.abs() < 1e-9, "{p}");
+        assert!(
+            (p.y - 0.5 * width).abs() <= 0.25 * width + 1e-9,
+            "{p} outside the mid half"
+        );
+    }
+    let on_sides = |pts: &[Point3<f64>]| {
+        pts.iter()
+            .filter(|p| p.y.abs() < 1e-9 || (p.y - width).abs() < 1e-9)
+            .count()
+    };
+    assert_eq!(
+        on_sides(&mid),
+        0,
+        "no side-face corner in the default gauge"
+    );
+    assert_eq!(
+        on_sides(&all),
+        4,
+        "the whole-width gauge holds the four corners"
+    );
+    assert!((cmod_mid / cmod_all - 1.0).abs() < 0.03);
+    // A gauge wider than the beam names the field.
+    let e = build_beam(
+        &meso,
+        elastic_params(),
+        &BeamTest {
+            cmod_gauge_width_mm: Some(2.0 * width),
+            ..all_ldpm_test()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("beam.cmod_gauge_width_mm") && e.to_string().contains("80"),
+        "{e}"
+    );
+}

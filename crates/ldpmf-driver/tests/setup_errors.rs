@@ -70,6 +70,15 @@ fn bad_test_files_name_the_file_and_the_field() {
     assert_eq!(field_of(&e), "beam.end_zones.poisson");
     assert!(e.to_string().contains("0.6"), "{e}");
 
+    let f = data("bad/setup_beam_negative_cmod_gauge.ron");
+    let e = BeamTest::from_ron_file(&f).unwrap_err();
+    assert_eq!(field_of(&e), "beam.cmod_gauge_width_mm");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("setup_beam_negative_cmod_gauge.ron") && msg.contains("-75"),
+        "{msg}"
+    );
+
     let e = BeamTest::from_ron_file(&data("bad/no_such_setup.ron")).unwrap_err();
     assert!(matches!(e, SetupError::Read { .. }), "{e}");
 

@@ -1251,6 +1251,10 @@ fn run_in_pool(
     } = outcome;
     // Last state snapshot (if not the one just written).
     let t0 = Instant::now();
+    let lip_checks = match &built {
+        Built::Beam(b) => lip_notes(b),
+        Built::Panel(_) => Vec::new(),
+    };
     let sys = built.system();
     if !scenario.outputs.no_vtu && !outs.curve.rows.is_empty() {
         let last = sys.gauge_values()[control_gauge];
@@ -1262,6 +1266,7 @@ fn run_in_pool(
         return Err(e);
     }
     let mut notes = std::mem::take(&mut outs.notes);
+    notes.extend(lip_checks);
     let (fiber_bands, crack_fibers) = match (&ligament, fiber_crossings(sys)) {
         (Some(lig), Some(crossings)) => match crack_fibers(&crossings, lig) {
             Ok((fibers, in_crack)) => (Some(counts_of(&fibers, crossings.len(), in_crack)), fibers),
@@ -1475,6 +1480,45 @@ fn run_quasi_static(
 
 /// Every this many time steps an explicit run moves the progress bar between records.
 const EXPLICIT_PROGRESS_STEPS: u64 = 256;
+
+/// A notch-lip node counts as split off when its u_x is more than this (mm) …
+const LIP_OUTLIER_MM: f64 = 0.05;
+/// … plus this fraction of the CMOD off the median of its lip (`BeamSystem::lip_outliers`).
+const LIP_OUTLIER_FRACTION: f64 = 0.05;
+
+/// Notes on the notch-lip nodes that a crack split off or freed by the last state: outside
+/// the CMOD gauge they are only reported; inside it they falsify the CMOD, and the note says by
+/// how much and what to change (docs/design/setups.md, "CMOD").
+fn lip_notes(b: &BeamSystem) -> Vec<String> {
+    let cmod = b.system.gauge_values()[b.cmod];
+    let tolerance = LIP_OUTLIER_MM + LIP_OUTLIER_FRACTION * cmod.abs();
+    let gauge_nodes = |lip: usize| {
+        let terms = &b.system.spec.gauges[b.cmod].terms;
+        let w = if lip == 0 { -1.0 } else { 1.0 };
+        terms.iter().filter(|(_, x)| x * w > 0.0).count().max(1)
+    };
+    b.lip_outliers(tolerance)
+        .iter()
+        .map(|o| {
+            let side = if o.lip == 0 { "left" } else { "right" };
+            let head = format!(
+                "CMOD gauge check at the last state (CMOD {cmod:.4} mm): the {side} notch-lip \
+                 node {} at y = {:.1} mm is {:+.3} mm in x off its lip's median (a particle of \
+                 the notch mouth split off or freed by a crack)",
+                o.node, o.y_mm, o.offset_mm
+            );
+            if o.in_gauge {
+                format!(
+                    "{head}; it is in the CMOD gauge, so the CMOD is off by {:+.3} mm: narrow \
+                     `test: Beam(cmod_gauge_width_mm: ...)` and run again",
+                    o.offset_mm / gauge_nodes(o.lip) as f64 * if o.lip == 0 { -1.0 } else { 1.0 }
+                )
+            } else {
+                format!("{head}; the CMOD gauge does not average it")
+            }
+        })
+        .collect()
+}
 
 /// Runs the explicit solver (`crate::explicit_system`) on `sys`: the loading device moves at
 /// the scenario's rate until the control gauge reaches its target; states are recorded by

@@ -29,10 +29,19 @@
 //! a line). A strip that catches no node is an error naming the width to change.
 //!
 //! **Gauges.** `cmod_mm`: the mean u_x of the LDPM nodes on the bottom edge of the right notch
-//! wall (x₂ = x_c + notch/2, z = z₀) minus that of the left wall (x₁): the opening of the notch
-//! mouth across the notch width, averaged over the beam width (for a beam that does not twist
-//! it equals a clip gauge at mid-width; it is less sensitive to the one particle under a point
-//! gauge). `deflection_mm`: −u_z of the loading strip (positive down; = λ).
+//! wall (x₂ = x_c + notch/2, z = z₀) minus that of the left wall (x₁), over the nodes within
+//! `cmod_gauge_width_mm` of the mid-width (default half the beam width): the opening of the
+//! notch mouth where EN 14651's transducer sits, astride the notch at mid-width. Averaging over
+//! several nodes makes it less sensitive to the one particle under a point gauge. The side
+//! faces are left out on purpose: there the notch mouth has corner particles with three free
+//! faces, and a crack may run round such a corner and take it to the other half, or free it
+//! altogether. A freed particle is held only by the modulus floor, so its displacement within
+//! the solver's tolerance is arbitrary (hundreds of mm were seen), and a gauge that averages it
+//! no longer measures the crack: in the MS2-10 beam of seed 1 (bench-beams of 2026-12-23) the
+//! corner node at the left lip drifted by 33 mm in x, the control held the gauge at 1.70 mm
+//! while the crack mouth opened by 3.77 mm, and the run looked as if it had left flexure
+//! (docs/design/bench-paper.md, "A freed corner particle in the CMOD gauge").
+//! `deflection_mm`: −u_z of the loading strip (positive down; = λ).
 //!
 //! **FE end zones** (optional, [`FeEndZones`]): the paper models the mid-span block with
 //! LDPM-F and the ends with elastic FE tied master–slave (§3, Fig. 3a). The meso-structure
@@ -131,6 +140,12 @@ pub struct BeamTest {
     /// Elastic FE end zones; `None`: LDPM over the whole specimen.
     #[serde(default)]
     pub end_zones: Option<FeEndZones>,
+    /// Width (along y) of the CMOD gauge, centred on the beam's mid-width, mm: the gauge
+    /// averages the notch-lip nodes within it (module doc, "Gauges"). `None`: half the beam
+    /// width (75 mm for EN 14651's 150 mm), which leaves out the corners of the notch mouth on
+    /// the side faces.
+    #[serde(default)]
+    pub cmod_gauge_width_mm: Option<f64>,
 }
 
 impl Default for BeamTest {
@@ -141,6 +156,7 @@ impl Default for BeamTest {
             support_width_mm: default_strip(),
             loading_width_mm: default_strip(),
             end_zones: None,
+            cmod_gauge_width_mm: None,
         }
     }
 }
@@ -174,6 +190,13 @@ impl BeamTest {
         positive("beam.span_mm", self.span_mm, "EN 14651: 500")?;
         positive("beam.support_width_mm", self.support_width_mm, "e.g. 10")?;
         positive("beam.loading_width_mm", self.loading_width_mm, "e.g. 10")?;
+        if let Some(w) = self.cmod_gauge_width_mm {
+            positive(
+                "beam.cmod_gauge_width_mm",
+                w,
+                "e.g. 75 (half the width of a 150 mm beam), or leave it out",
+            )?;
+        }
         if let Some(ez) = &self.end_zones {
             positive("beam.end_zones.fe_length_mm", ez.fe_length_mm, "e.g. 200")?;
             if let Some(h) = ez.element_size_mm {
@@ -401,9 +424,68 @@ pub struct BeamSystem {
     pub ldpm_x_range_mm: (f64, f64),
     /// Number of LDPM nodes tied to the FE end zones (0 without).
     pub tied_nodes: usize,
+    /// LDPM nodes on the bottom edges of the left and right notch walls over the whole width
+    /// (the CMOD gauge averages those within `cmod_gauge_width_mm` of the mid-width).
+    pub notch_lips: [Vec<usize>; 2],
+}
+
+/// A node of a notch lip whose u_x is off the median of its lip ([`BeamSystem::lip_outliers`]):
+/// a particle of the notch mouth that a crack has split off or freed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LipOutlier {
+    /// LDPM node index.
+    pub node: usize,
+    /// 0: left lip (x₁), 1: right lip (x₂).
+    pub lip: usize,
+    /// y of the node, mm.
+    pub y_mm: f64,
+    /// u_x of the node minus the median u_x of its lip, mm.
+    pub offset_mm: f64,
+    /// True when the CMOD gauge averages this node (then the CMOD is off by
+    /// `offset_mm` / (the lip's number of gauge nodes)).
+    pub in_gauge: bool,
 }
 
 impl BeamSystem {
+    /// The lip nodes whose u_x (last evaluation) differs from the median u_x of their lip by
+    /// more than `tolerance_mm`. An intact lip moves as one edge (in the elastic small beam its
+    /// u_x is within 6 % of the CMOD of the median, the side-face corners farthest; test
+    /// `cmod_gauge_averages_the_mid_width_lip_nodes`), so a large outlier is a particle that a
+    /// crack has split off or freed.
+    pub fn lip_outliers(&self, tolerance_mm: f64) -> Vec<LipOutlier> {
+        let x = &self.system.model.nodes;
+        let u = self.system.ldpm_displacements();
+        let gauge = &self.system.spec.gauges[self.cmod];
+        let in_gauge = |n: usize| {
+            gauge
+                .terms
+                .iter()
+                .any(|(d, _)| d.node == SystemNode::Ldpm(n))
+        };
+        let mut out = Vec::new();
+        for (lip, nodes) in self.notch_lips.iter().enumerate() {
+            if nodes.is_empty() {
+                continue;
+            }
+            let mut ux: Vec<f64> = nodes.iter().map(|&n| u[n].u.x).collect();
+            ux.sort_by(f64::total_cmp);
+            let median = ux[ux.len() / 2];
+            for &n in nodes {
+                let offset_mm = u[n].u.x - median;
+                if offset_mm.abs() > tolerance_mm {
+                    out.push(LipOutlier {
+                        node: n,
+                        lip,
+                        y_mm: x[n].y,
+                        offset_mm,
+                        in_gauge: in_gauge(n),
+                    });
+                }
+            }
+        }
+        out
+    }
+
     /// The EN 14651 §9 specimen numbers (L, b, h_sp) for the post-processing.
     pub fn en14651_specimen(&self) -> En14651Specimen {
         En14651Specimen {
@@ -656,20 +738,46 @@ pub fn build_beam(
 
     // Gauges.
     let (n1, n2) = prism.notch_x_range();
+    let gauge_width = test.cmod_gauge_width_mm.unwrap_or(0.5 * prism.width_mm);
+    if gauge_width > prism.width_mm + tol {
+        return Err(SetupError::Field {
+            origin: String::new(),
+            field: "beam.cmod_gauge_width_mm".into(),
+            value: gauge_width,
+            fix: format!(
+                "give at most the beam width ({} mm), or leave it out (half the width)",
+                prism.width_mm
+            ),
+        });
+    }
     let lip = |xw: f64| -> Vec<usize> {
         (0..x.len())
             .filter(|&n| (x[n].x - xw).abs() <= tol && x[n].z <= z0 + tol)
             .collect()
     };
-    let (left, right) = (lip(n1), lip(n2));
+    let notch_lips = [lip(n1), lip(n2)];
+    let in_gauge = |nodes: &[usize]| -> Vec<usize> {
+        nodes
+            .iter()
+            .copied()
+            .filter(|&n| (x[n].y - yc).abs() <= 0.5 * gauge_width + tol)
+            .collect()
+    };
+    let (left, right) = (in_gauge(&notch_lips[0]), in_gauge(&notch_lips[1]));
     if left.is_empty() || right.is_empty() {
         return Err(SetupError::NoNodes {
             kind: "LDPM",
-            what: format!("CMOD gauge (bottom edges of the notch walls x = {n1}, {n2} mm)"),
-            field: "specimen.notch_width_mm",
-            fix: "use a meso-structure generated by this code (its notch walls carry surface \
-                  nodes on their bottom edges)"
-                .into(),
+            what: format!(
+                "CMOD gauge (bottom edges of the notch walls x = {n1}, {n2} mm, within \
+                 {gauge_width} mm of the mid-width)"
+            ),
+            field: "beam.cmod_gauge_width_mm",
+            fix: format!(
+                "widen it to at least the surface-node spacing ({} mm), or use a \
+                 meso-structure generated by this code (its notch walls carry surface nodes \
+                 on their bottom edges)",
+                meso.spec.surface_spacing()
+            ),
         });
     }
     let mut cmod_terms = Vec::with_capacity(left.len() + right.len());
@@ -710,6 +818,7 @@ pub fn build_beam(
         supports_x_mm: lay.supports,
         ldpm_x_range_mm: lay.ldpm,
         tied_nodes,
+        notch_lips,
     })
 }
 
