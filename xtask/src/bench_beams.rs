@@ -423,8 +423,7 @@ pub fn run(args: Args) -> XResult {
         .map_err(|e| format!("--out {}: cannot create it: {e}", report_dir.display()))?;
     let load0 = rep::load_average();
     let (threshold, fpz_note) = calibrate_fpz(&a, &runs_dir, &data)?;
-    let mut beams: Vec<(Mix, Vec<BeamRun>)> = Vec::new();
-    let mut all_runs: Vec<RunRecord> = Vec::new();
+    let mut tasks: Vec<rep::RunTask> = Vec::new();
     for mix in &mixes {
         let src = data.join(mix.scenario);
         let base = Scenario::from_file(&src)?;
@@ -450,10 +449,14 @@ pub fn run(args: Args) -> XResult {
             mix.key,
             seeds.len()
         );
-        let runs = rep::run_seeds(&a, &sc, mix.key, &seeds, target, &runs_dir, "cmod_mm");
-        all_runs.extend(runs.iter().cloned());
-        beams.push((*mix, runs.into_iter().map(BeamRun::from_run).collect()));
+        tasks.extend(rep::mix_tasks(&sc, mix.key, &seeds, target));
     }
+    let all_runs = rep::run_tasks(&a, &tasks, &runs_dir, "cmod_mm");
+    let beams: Vec<(Mix, Vec<BeamRun>)> = mixes
+        .iter()
+        .zip(all_runs.chunks(seeds.len().max(1)))
+        .map(|(mix, runs)| (*mix, runs.iter().cloned().map(BeamRun::from_run).collect()))
+        .collect();
     let md = report(
         &a,
         &beams,

@@ -270,8 +270,8 @@ pub fn run(args: Args) -> XResult {
     std::fs::create_dir_all(&report_dir)
         .map_err(|e| format!("--out {}: cannot create it: {e}", report_dir.display()))?;
     let load0 = rep::load_average();
-    let mut panels: Vec<(PanelMix, Vec<PanelRun>)> = Vec::new();
-    let mut all_runs = Vec::new();
+    let mut tasks: Vec<rep::RunTask> = Vec::new();
+    let mut crack_options: Vec<CrackPatternOptions> = Vec::new();
     for mix in &mixes {
         let src = data.join(mix.scenario);
         let base = Scenario::from_file(&src)?;
@@ -316,11 +316,19 @@ pub fn run(args: Args) -> XResult {
             mix.label,
             seeds.len()
         );
-        let runs = rep::run_seeds(&a, &sc, mix.key, &seeds, target, &runs_dir, "deflection_mm");
-        all_runs.extend(runs.iter().cloned());
-        let runs = runs.into_iter().map(|r| analyse(r, &options)).collect();
-        panels.push((*mix, runs));
+        tasks.extend(rep::mix_tasks(&sc, mix.key, &seeds, target));
+        crack_options.push(options);
     }
+    let all_runs = rep::run_tasks(&a, &tasks, &runs_dir, "deflection_mm");
+    let panels: Vec<(PanelMix, Vec<PanelRun>)> = mixes
+        .iter()
+        .zip(&crack_options)
+        .zip(all_runs.chunks(seeds.len().max(1)))
+        .map(|((mix, options), runs)| {
+            let runs = runs.iter().cloned().map(|r| analyse(r, options)).collect();
+            (*mix, runs)
+        })
+        .collect();
     let md = report(&a, &panels, &all_runs, &report_dir, load0, t_bench);
     rep::finish_report(
         "bench-panels",

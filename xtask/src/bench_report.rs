@@ -272,45 +272,56 @@ pub fn finish_report(
     Ok(())
 }
 
-/// Runs (or, with `--replot`, reads back) every seed of one mix with [`run_one`], each into
+/// One run of a campaign: a mix's bench scenario, a seed and the control target (mm).
+#[derive(Debug, Clone)]
+pub struct RunTask {
+    /// The mix's derived scenario (`<runs>/<mix>/scenario-bench.ron`).
+    pub scenario: PathBuf,
+    /// The mix's key (folder name).
+    pub mix: String,
+    /// The seed.
+    pub seed: u64,
+    /// Target of the control gauge, mm.
+    pub target_mm: f64,
+}
+
+/// Runs (or, with `--replot`, reads back) every task with [`run_one`], each into
 /// `runs_dir/<mix>/seed-<seed>/`, with the threads and `--replot` of `a`; `abscissa` is the
 /// curve column of the control gauge (`cmod_mm` for beams, `deflection_mm` for panels).
-/// Returns the runs in seed order.
-pub fn run_seeds(
+/// `--jobs N` workers take the tasks from one queue in order, across the mixes: a worker
+/// that is done with a mix's last seed starts the next mix instead of waiting for that mix's
+/// slowest run. Returns the runs in task order.
+pub fn run_tasks(
     a: &BenchArgs,
-    scenario: &Path,
-    mix: &str,
-    seeds: &[u64],
-    target_mm: f64,
+    tasks: &[RunTask],
     runs_dir: &Path,
     abscissa: &str,
 ) -> Vec<RunRecord> {
-    let one = |seed: u64| {
+    let one = |t: &RunTask| {
         run_one(
-            scenario,
-            mix,
-            seed,
-            target_mm,
-            &runs_dir.join(mix).join(format!("seed-{seed}")),
+            &t.scenario,
+            &t.mix,
+            t.seed,
+            t.target_mm,
+            &runs_dir.join(&t.mix).join(format!("seed-{}", t.seed)),
             a.threads,
             a.replot,
             abscissa,
         )
     };
-    let jobs = a.jobs.clamp(1, seeds.len().max(1));
+    let jobs = a.jobs.clamp(1, tasks.len().max(1));
     if jobs == 1 || a.replot {
-        return seeds.iter().map(|&s| one(s)).collect();
+        return tasks.iter().map(one).collect();
     }
-    // `jobs` workers take the seeds in order; the records are put back in seed order.
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::Mutex::new(Vec::with_capacity(seeds.len()));
+    let done = std::sync::Mutex::new(Vec::with_capacity(tasks.len()));
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                    let Some(&seed) = seeds.get(k) else { break };
-                    let rec = one(seed);
+                    let Some(t) = tasks.get(k) else { break };
+                    let rec = one(t);
                     if let Ok(mut d) = done.lock() {
                         d.push((k, rec));
                     }
@@ -321,6 +332,19 @@ pub fn run_seeds(
     let mut done = done.into_inner().unwrap_or_else(|e| e.into_inner());
     done.sort_by_key(|e| e.0);
     done.into_iter().map(|e| e.1).collect()
+}
+
+/// The tasks of one mix: every seed of `seeds` on `scenario` to `target_mm`.
+pub fn mix_tasks(scenario: &Path, mix: &str, seeds: &[u64], target_mm: f64) -> Vec<RunTask> {
+    seeds
+        .iter()
+        .map(|&seed| RunTask {
+            scenario: scenario.to_path_buf(),
+            mix: mix.to_string(),
+            seed,
+            target_mm,
+        })
+        .collect()
 }
 
 fn read_run(dir: &Path, mix: &str, seed: u64, target_mm: f64, abscissa: &str) -> RunRecord {

@@ -57,27 +57,25 @@ fn bad_test_files_name_the_file_and_the_field() {
     assert!(matches!(e, SetupError::Parse { line: 5, .. }), "{msg}");
     assert!(msg.contains("setup_beam_unknown_field.ron") && msg.contains("supprt_width_mm"));
 
-    let f = data("bad/setup_beam_negative_span.ron");
-    let e = BeamTest::from_ron_file(&f).unwrap_err();
-    assert_eq!(field_of(&e), "beam.span_mm");
-    let msg = e.to_string();
-    assert!(
-        msg.contains("setup_beam_negative_span.ron") && msg.contains("-500"),
-        "{msg}"
-    );
-
-    let e = BeamTest::from_ron_file(&data("bad/setup_beam_bad_poisson.ron")).unwrap_err();
-    assert_eq!(field_of(&e), "beam.end_zones.poisson");
-    assert!(e.to_string().contains("0.6"), "{e}");
-
-    let f = data("bad/setup_beam_negative_cmod_gauge.ron");
-    let e = BeamTest::from_ron_file(&f).unwrap_err();
-    assert_eq!(field_of(&e), "beam.cmod_gauge_width_mm");
-    let msg = e.to_string();
-    assert!(
-        msg.contains("setup_beam_negative_cmod_gauge.ron") && msg.contains("-75"),
-        "{msg}"
-    );
+    // (file, field, the bad value as the message writes it)
+    for (file, field, value) in [
+        ("setup_beam_negative_span.ron", "beam.span_mm", "-500"),
+        (
+            "setup_beam_bad_poisson.ron",
+            "beam.end_zones.poisson",
+            "0.6",
+        ),
+        (
+            "setup_beam_negative_cmod_gauge.ron",
+            "beam.cmod_gauge_width_mm",
+            "-75",
+        ),
+    ] {
+        let e = BeamTest::from_ron_file(&data(&format!("bad/{file}"))).unwrap_err();
+        assert_eq!(field_of(&e), field);
+        let msg = e.to_string();
+        assert!(msg.contains(file) && msg.contains(value), "{msg}");
+    }
 
     let e = BeamTest::from_ron_file(&data("bad/no_such_setup.ron")).unwrap_err();
     assert!(matches!(e, SetupError::Read { .. }), "{e}");
