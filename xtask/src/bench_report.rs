@@ -309,21 +309,32 @@ pub fn run_tasks(
             abscissa,
         )
     };
-    let jobs = a.jobs.clamp(1, tasks.len().max(1));
-    if jobs == 1 || a.replot {
-        return tasks.iter().map(one).collect();
+    let jobs = if a.replot { 1 } else { a.jobs };
+    in_queue_order(jobs, tasks, one)
+}
+
+/// `f` of every item, `jobs` workers taking the items from one queue in order; the results in
+/// item order (whatever order the workers finished in).
+fn in_queue_order<T: Sync, R: Send>(
+    jobs: usize,
+    items: &[T],
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let jobs = jobs.clamp(1, items.len().max(1));
+    if jobs == 1 {
+        return items.iter().map(f).collect();
     }
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::Mutex::new(Vec::with_capacity(tasks.len()));
+    let done = std::sync::Mutex::new(Vec::with_capacity(items.len()));
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                    let Some(t) = tasks.get(k) else { break };
-                    let rec = one(t);
+                    let Some(item) = items.get(k) else { break };
+                    let r = f(item);
                     if let Ok(mut d) = done.lock() {
-                        d.push((k, rec));
+                        d.push((k, r));
                     }
                 }
             });
@@ -868,6 +879,21 @@ mod tests {
         // A run that stops 2e-16 short of its target reads its last sample.
         let x = [0.0, 0.4999999999999998];
         assert_eq!(load_at(&x, &[0.0, 7.0], 0.5), Some(7.0));
+    }
+
+    #[test]
+    fn queue_returns_every_result_once_in_item_order() {
+        // Items that take longer the earlier they come, so the workers finish out of order.
+        let items: Vec<u64> = (0..12).collect();
+        let slow = |&k: &u64| {
+            std::thread::sleep(std::time::Duration::from_millis(2 * (12 - k)));
+            10 * k
+        };
+        let want: Vec<u64> = items.iter().map(|k| 10 * k).collect();
+        for jobs in [1, 2, 3, 20] {
+            assert_eq!(in_queue_order(jobs, &items, slow), want, "jobs {jobs}");
+        }
+        assert!(in_queue_order(2, &[] as &[u64], slow).is_empty());
     }
 
     #[test]
