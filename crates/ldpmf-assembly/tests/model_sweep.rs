@@ -141,3 +141,74 @@ fn lumped_mass_is_rho_v_and_rigid_motion_gives_no_force() {
     // many orders below.
     assert!(fmax < 1e-6, "rigid motion gives force {fmax:e}");
 }
+
+/// The sweep sums each tetrahedron's facet loads on its nodes before the gather: the result
+/// must be the plain sum over the facets of `facet_response` (same loads, another order, so
+/// equal to round-off), here with cracked and crushed facets.
+#[test]
+fn sweep_equals_the_sum_of_the_facet_responses() {
+    use ldpmf_assembly::model::sweep::facet_response;
+    let m = prism(50.0, 50.0, 50.0, 5);
+    let mut model = model_of(&m, crosscode_params());
+    let u = field(&model, 0.06);
+    let f = forces(&mut model, &u);
+    let fa = &model.facets;
+    let eps_v = model.volumetric_strains();
+    let mut plain = vec![NodeLoad::ZERO; model.n_nodes()];
+    let mut damaged = 0;
+    for k in 0..fa.len() {
+        let (i, j) = (fa.node_i[k] as usize, fa.node_j[k] as usize);
+        let (up, l) = facet_response(
+            &model.params,
+            &fa.geometry[k],
+            &fa.constants[k],
+            &model.committed_states()[k],
+            &u[i],
+            &u[j],
+            eps_v[fa.tet[k] as usize],
+        );
+        damaged += usize::from(up.dissipation > 0.0);
+        plain[i] += l.node_i;
+        plain[j] += l.node_j;
+    }
+    assert!(damaged > 100, "the field must damage facets ({damaged})");
+    let scale = loads_to_flat(&plain)
+        .iter()
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    for (n, (a, b)) in f.iter().zip(&plain).enumerate() {
+        let d = (a.force - b.force).norm() + (a.moment - b.moment).norm();
+        assert!(
+            d <= 1e-12 * scale,
+            "node {n}: {a:?} against {b:?} (scale {scale})"
+        );
+    }
+}
+
+/// Facets must come as the tessellation gives them, 12 per tetrahedron in order: a facet
+/// moved to another tetrahedron's slot is an error naming it and the fix.
+#[test]
+fn facets_out_of_tetrahedron_order_are_an_error() {
+    use ldpmf_assembly::model::{Model, ModelError};
+    let m = prism(40.0, 40.0, 40.0, 2);
+    let nodes: Vec<_> = m.nodes.iter().map(|n| n.position).collect();
+    let mut facets = m.facets.clone();
+    // Facet 0 of tetrahedron 0 swapped with facet 0 of the last tetrahedron.
+    let last = facets.len() - 12;
+    facets.swap(0, last);
+    let e = Model::new(&nodes, &m.tetrahedra, &facets, crosscode_params()).unwrap_err();
+    match &e {
+        ModelError::FacetOfTet {
+            facet,
+            expected_tet,
+            ..
+        } => {
+            assert_eq!((*facet, *expected_tet), (0, 0));
+        }
+        other => panic!("expected FacetOfTet, got {other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("model facet 0") && msg.contains("tessellate"),
+        "{msg}"
+    );
+}

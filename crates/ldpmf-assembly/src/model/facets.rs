@@ -17,6 +17,10 @@ use crate::kinematics::{FacetFrame, FacetGeometry};
 
 use super::ModelError;
 
+/// Facets per tetrahedron in the LDPM tessellation (formulation.md §1.5): facet `12 t + k`
+/// is facet k of tetrahedron t.
+pub const FACETS_PER_TET: usize = 12;
+
 /// Geometry and constants of all facets (fixed during a run).
 #[derive(Debug, Clone)]
 pub struct FacetArrays {
@@ -24,8 +28,12 @@ pub struct FacetArrays {
     pub node_i: Vec<u32>,
     /// Node J of every facet.
     pub node_j: Vec<u32>,
-    /// Owning tetrahedron of every facet (its volumetric strain is shared, formulation.md §2).
+    /// Owning tetrahedron of every facet (its volumetric strain is shared, formulation.md §2):
+    /// `f / 12`.
     pub tet: Vec<u32>,
+    /// Positions of node I and node J in the owning tetrahedron's node list (0..4): the sweep
+    /// sums a tetrahedron's facet loads on its four nodes (`incidence::TetNodalLoads`).
+    pub corners: Vec<[u8; 2]>,
     /// Reference geometry: node positions, centroid, frame, length ℓ (mm), projected area A
     /// (mm²) (formulation.md §1.5).
     pub geometry: Vec<FacetGeometry>,
@@ -50,19 +58,27 @@ impl FacetArrays {
     }
 
     /// From the tessellation (`facets` as [`ldpmf_geometry::tessellation::tessellate`] returns
-    /// them) over `nodes` (mm): the mechanics uses the projected facet (normal n along the
-    /// edge, projected area), as the VUEL does.
+    /// them: 12 per tetrahedron, in the order of `tets`) over `nodes` (mm): the mechanics
+    /// uses the projected facet (normal n along the edge, projected area), as the VUEL does.
     pub fn from_tessellation(
         nodes: &[Point3<f64>],
-        n_tets: usize,
+        tets: &[[usize; 4]],
         facets: &[Facet],
         params: &MatrixParams,
     ) -> Result<Self, ModelError> {
         let n = facets.len();
+        let n_tets = tets.len();
+        if n != FACETS_PER_TET * n_tets {
+            return Err(ModelError::FacetCount {
+                facets: n,
+                tets: n_tets,
+            });
+        }
         let mut out = Self {
             node_i: Vec::with_capacity(n),
             node_j: Vec::with_capacity(n),
             tet: Vec::with_capacity(n),
+            corners: Vec::with_capacity(n),
             geometry: Vec::with_capacity(n),
             volume: Vec::with_capacity(n),
             constants: Vec::with_capacity(n),
@@ -78,6 +94,21 @@ impl FacetArrays {
                     tets: n_tets,
                 });
             }
+            let owner = k / FACETS_PER_TET;
+            let corner = |q: usize| tets[owner].iter().position(|&c| c == q);
+            let corners = match (corner(f.i), corner(f.j)) {
+                (Some(ci), Some(cj)) if f.tet == owner && ci != cj => [ci as u8, cj as u8],
+                _ => {
+                    return Err(ModelError::FacetOfTet {
+                        facet: k,
+                        tet: f.tet,
+                        node_i: f.i,
+                        node_j: f.j,
+                        expected_tet: owner,
+                        tet_nodes: tets[owner],
+                    });
+                }
+            };
             if !(f.length > 0.0 && f.projected_area >= 0.0 && f.length.is_finite()) {
                 return Err(ModelError::FacetGeometry {
                     facet: k,
@@ -88,6 +119,7 @@ impl FacetArrays {
             out.node_i.push(f.i as u32);
             out.node_j.push(f.j as u32);
             out.tet.push(f.tet as u32);
+            out.corners.push(corners);
             out.geometry.push(FacetGeometry {
                 x_i: nodes[f.i],
                 x_j: nodes[f.j],

@@ -38,11 +38,13 @@
 //! every facet opened past its cracking strain, the paper's rule for ε_N <= 0, continuous and
 //! C¹ in between. The crossing's history follows the law unscaled.
 //!
-//! The facet's loads on its two nodes are then computed from the total traction
-//! t = σ_matrix + (Σ_c P_f n'_f) / A (formulation.md §4.4 last item,
-//! [`ldpmf_constitutive::bridging::facet_traction`]) with the same [`nodal_loads`] as the
-//! matrix, the crossings summed in ascending crossing order (i.e. by fiber). The matrix
-//! history (`FacetState::stress`) keeps the matrix stress only.
+//! The facet's traction is the total t = σ_matrix + (Σ_c P_f n'_f) / A (formulation.md §4.4
+//! last item, [`ldpmf_constitutive::bridging::facet_traction`]): the sweep has the matrix
+//! part's loads already, and this pass computes the loads of the bridging part
+//! (Σ_c P_f n'_f) / A with the same (linear) [`nodal_loads`], the crossings summed in
+//! ascending crossing order (i.e. by fiber); the sweep adds them
+//! ([`FiberBridging::bridging_loads`]). The matrix history (`FacetState::stress`) keeps the
+//! matrix stress only.
 //!
 //! The crossing pass runs in parallel over crossings, the bridging pass in parallel over the
 //! facets that have crossings; facets without crossings are not visited (they cost nothing).
@@ -259,8 +261,8 @@ pub struct FiberBridging {
     /// Work of the transmitted force on the opening up to the committed step, N mm
     /// (module doc, "Energies").
     work_nmm: Vec<f64>,
-    /// Work buffer: loads of every facet with crossings (matrix + fibers), one per
-    /// `fiber_facets` entry.
+    /// Loads of the bridging traction of every facet with crossings at the last trial, one
+    /// per `fiber_facets` entry.
     loads: Vec<FacetNodalLoads>,
     /// Crossings dropped because L_s = 0 (module doc).
     skipped_zero_embedment: usize,
@@ -667,16 +669,21 @@ impl FiberBridging {
         (g, a)
     }
 
+    /// The loads of the bridging traction (Σ_c P_f n'_f) / A on the two nodes of every facet
+    /// with crossings, at the last trial sweep, ascending by facet: (facet, loads).
+    pub fn bridging_loads(&self) -> impl Iterator<Item = (&usize, &FacetNodalLoads)> {
+        self.fiber_facets.iter().zip(&self.loads)
+    }
+
     /// The fiber part of a trial sweep (module doc): crossings from committed into trial
-    /// states for the facets' trial matrix states `matrix_trial`, then the loads of every
-    /// facet with crossings from matrix + bridging traction into `facet_loads`.
+    /// states for the facets' trial matrix states `matrix_trial`, then the loads of the
+    /// bridging traction of every facet with crossings ([`FiberBridging::bridging_loads`]).
     /// Allocation-free; same bits for any thread count.
     pub(crate) fn trial_sweep(
         &mut self,
         params: &MatrixParams,
         facets: &FacetArrays,
         matrix_trial: &[FacetState],
-        facet_loads: &mut [FacetNodalLoads],
     ) -> Result<(), ModelError> {
         let laws = &self.laws;
         let material = &self.material;
@@ -741,7 +748,7 @@ impl FiberBridging {
                 source: Box::new(source),
             });
         }
-        // 2. Facets with crossings: total traction, loads (parallel, into the compact buffer).
+        // 2. Facets with crossings: loads of the bridging traction (parallel, compact buffer).
         let offsets = &self.facet_offsets;
         let responses = &self.trial_response;
         (self.fiber_facets.par_iter(), self.loads.par_iter_mut())
@@ -752,17 +759,11 @@ impl FiberBridging {
                 for r in &responses[offsets[f]..offsets[f + 1]] {
                     sum += r.force_n;
                 }
-                let g = &facets.geometry[f];
-                let s = &matrix_trial[f].stress;
-                // t = t_matrix + (Σ P_f n'_f) / A, as bridging::facet_traction (A > 0 checked
-                // by Model::attach_fibers).
-                let t = FacetVector::new(s.n, s.m, s.l) + sum * (1.0 / g.area);
-                *out = nodal_loads(g, &FacetStress::new(t.n, t.m, t.l));
+                // (Σ P_f n'_f) / A, the bridging part of bridging::facet_traction (A > 0
+                // checked by Model::attach_fibers).
+                let t = sum * (1.0 / facets.geometry[f].area);
+                *out = nodal_loads(&facets.geometry[f], &FacetStress::new(t.n, t.m, t.l));
             });
-        // 3. Scatter (sequential, a copy per facet with crossings).
-        for (&f, l) in self.fiber_facets.iter().zip(&self.loads) {
-            facet_loads[f] = *l;
-        }
         Ok(())
     }
 }

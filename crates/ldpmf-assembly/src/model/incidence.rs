@@ -1,16 +1,49 @@
-//! Node → facet incidence and the deterministic gather of facet loads into node loads
-//! (formulation.md §2, internal work: f_n = Σ over the facets of node n of their loads on it).
+//! Node → facet and node → tetrahedron incidence, and the deterministic gather of the
+//! tetrahedra's loads into node loads (formulation.md §2, internal work: f_n = Σ over the
+//! facets of node n of their loads on it).
 //!
-//! The facets of node `n` are a CSR list, ascending by facet, each entry with the side of the
-//! facet the node is on. Every node's sum runs over its list in that order, so the gathered
-//! loads have the same bits whatever the number of threads.
+//! The sweep sums the loads of a tetrahedron's 12 facets on its four nodes while it computes
+//! them ([`TetNodalLoads`], one per tetrahedron), so the gather of a node runs over its
+//! tetrahedra (about 19 per node in an LDPM mesh) rather than over its facets (about 110):
+//! [`NodeTets`]. [`NodeFacets`] (a node's facets) serves the node-block tangent.
+//!
+//! Both are CSR lists, ascending by tetrahedron or facet. Every node's sum runs over its list
+//! in that order, so the gathered loads have the same bits whatever the number of threads.
 
 use rayon::prelude::*;
 
-use crate::kinematics::{FacetNodalLoads, NodeLoad};
+use crate::kinematics::NodeLoad;
 
 /// Nodes per rayon task in the gather.
 const NODE_CHUNK: usize = 512;
+
+/// Loads of the 12 facets of one tetrahedron on its four nodes, in the order of the
+/// tetrahedron's node list (N, N mm; formulation.md §2).
+pub type TetNodalLoads = [NodeLoad; 4];
+
+/// CSR lists by node from `(node, entry)` pairs given in ascending entry order (a stable
+/// counting sort: every node's list keeps that order). Returns (offsets, entries).
+fn by_node<E: Copy>(n_nodes: usize, pairs: &[(u32, E)]) -> (Vec<u32>, Vec<E>) {
+    let mut offsets = vec![0u32; n_nodes + 1];
+    for &(n, _) in pairs {
+        offsets[n as usize + 1] += 1;
+    }
+    for k in 0..n_nodes {
+        offsets[k + 1] += offsets[k];
+    }
+    let mut fill = offsets.clone();
+    let mut entries = Vec::with_capacity(pairs.len());
+    // Every slot is written once below; start from copies of the first entry.
+    if let Some(&(_, first)) = pairs.first() {
+        entries.resize(pairs.len(), first);
+    }
+    for &(n, e) in pairs {
+        let slot = &mut fill[n as usize];
+        entries[*slot as usize] = e;
+        *slot += 1;
+    }
+    (offsets, entries)
+}
 
 /// Node → facet incidence in CSR form: the facets of node `n` are
 /// `entries[offsets[n]..offsets[n + 1]]`, ascending by facet, each with the side of the facet
@@ -35,34 +68,19 @@ pub struct NodeFacetEntry {
 impl NodeFacets {
     /// Builds the incidence of `n_nodes` nodes from the facets' node pairs.
     pub fn new(n_nodes: usize, node_i: &[u32], node_j: &[u32]) -> Self {
-        let mut count = vec![0u32; n_nodes + 1];
-        for (&i, &j) in node_i.iter().zip(node_j) {
-            count[i as usize + 1] += 1;
-            count[j as usize + 1] += 1;
-        }
-        for k in 0..n_nodes {
-            count[k + 1] += count[k];
-        }
-        let offsets = count.clone();
-        let mut fill = count;
-        let mut entries = vec![
-            NodeFacetEntry {
-                facet: 0,
-                is_j: false
-            };
-            2 * node_i.len()
-        ];
-        // Facets visited in ascending order, so every node's list is ascending.
-        for (f, (&i, &j)) in node_i.iter().zip(node_j).enumerate() {
-            for (node, is_j) in [(i, false), (j, true)] {
-                let slot = &mut fill[node as usize];
-                entries[*slot as usize] = NodeFacetEntry {
-                    facet: f as u32,
-                    is_j,
-                };
-                *slot += 1;
-            }
-        }
+        let pairs: Vec<(u32, NodeFacetEntry)> = node_i
+            .iter()
+            .zip(node_j)
+            .enumerate()
+            .flat_map(|(f, (&i, &j))| {
+                let facet = f as u32;
+                [
+                    (i, NodeFacetEntry { facet, is_j: false }),
+                    (j, NodeFacetEntry { facet, is_j: true }),
+                ]
+            })
+            .collect();
+        let (offsets, entries) = by_node(n_nodes, &pairs);
         Self { offsets, entries }
     }
 
@@ -77,26 +95,74 @@ impl NodeFacets {
     pub fn of(&self, n: usize) -> &[NodeFacetEntry] {
         &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
     }
+}
 
-    /// Sum of the loads `facet_loads` (one per facet) of node `n`'s facets on it, in
-    /// ascending facet order.
+/// Node → tetrahedron incidence in CSR form: the tetrahedra of node `n` are
+/// `entries[offsets[n]..offsets[n + 1]]`, ascending by tetrahedron, each with the node's
+/// position in the tetrahedron's node list.
+#[derive(Debug, Clone)]
+pub struct NodeTets {
+    /// Start of each node's entries; length nodes + 1.
+    pub offsets: Vec<u32>,
+    /// (tetrahedron, corner) pairs.
+    pub entries: Vec<NodeTetEntry>,
+}
+
+/// One entry of [`NodeTets`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeTetEntry {
+    /// Tetrahedron index.
+    pub tet: u32,
+    /// Position of the node in the tetrahedron's node list, 0..4.
+    pub corner: u8,
+}
+
+impl NodeTets {
+    /// Builds the incidence of `n_nodes` nodes from the tetrahedra's node lists (every index
+    /// below `n_nodes`).
+    pub fn new(n_nodes: usize, tet_nodes: &[[u32; 4]]) -> Self {
+        let pairs: Vec<(u32, NodeTetEntry)> = tet_nodes
+            .iter()
+            .enumerate()
+            .flat_map(|(t, nn)| {
+                let tet = t as u32;
+                [0u8, 1, 2, 3].map(|corner| (nn[corner as usize], NodeTetEntry { tet, corner }))
+            })
+            .collect();
+        let (offsets, entries) = by_node(n_nodes, &pairs);
+        Self { offsets, entries }
+    }
+
+    /// Number of nodes.
     #[inline]
-    pub fn node_load(&self, n: usize, facet_loads: &[FacetNodalLoads]) -> NodeLoad {
+    pub fn n_nodes(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Entries of node `n`.
+    #[inline]
+    pub fn of(&self, n: usize) -> &[NodeTetEntry] {
+        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
+    }
+
+    /// Sum of the loads `tet_loads` (one per tetrahedron) of node `n`'s tetrahedra on it, in
+    /// ascending tetrahedron order.
+    #[inline]
+    pub fn node_load(&self, n: usize, tet_loads: &[TetNodalLoads]) -> NodeLoad {
         let mut acc = NodeLoad::ZERO;
         for e in self.of(n) {
-            let l = &facet_loads[e.facet as usize];
-            acc += if e.is_j { l.node_j } else { l.node_i };
+            acc += tet_loads[e.tet as usize][usize::from(e.corner)];
         }
         acc
     }
 
-    /// Gathers the node loads of `facet_loads` (one per facet) into `out` (one per node):
-    /// parallel over nodes, allocation-free, [`NodeFacets::node_load`] for every node.
-    pub fn gather(&self, facet_loads: &[FacetNodalLoads], out: &mut [NodeLoad]) {
+    /// Gathers the node loads of `tet_loads` (one per tetrahedron) into `out` (one per node):
+    /// parallel over nodes, allocation-free, [`NodeTets::node_load`] for every node.
+    pub fn gather(&self, tet_loads: &[TetNodalLoads], out: &mut [NodeLoad]) {
         out.par_iter_mut()
             .with_min_len(NODE_CHUNK)
             .enumerate()
-            .for_each(|(n, o)| *o = self.node_load(n, facet_loads));
+            .for_each(|(n, o)| *o = self.node_load(n, tet_loads));
     }
 }
 
@@ -105,57 +171,63 @@ mod tests {
     use super::*;
     use nalgebra::Vector3;
 
-    #[test]
-    fn gather_equals_the_plain_sum_over_the_facets_bit_for_bit_with_any_thread_count() {
-        // A chain of random-ish facets over scattered nodes.
-        let n_nodes = 300usize;
-        let mut node_i = Vec::new();
-        let mut node_j = Vec::new();
-        for f in 0..4000u32 {
-            let i = (f * 37 + 11) % n_nodes as u32;
-            let j = (f * 101 + 5 + i) % n_nodes as u32;
-            if i != j {
-                node_i.push(i);
-                node_j.push(j);
-            }
+    fn load(x: f64) -> NodeLoad {
+        NodeLoad {
+            force: Vector3::new(x.sin(), x.cos() * 1e3, 1.0 / x),
+            moment: Vector3::new(x * 1e-3, -x.ln(), x.exp().recip() - 1e5 / x),
         }
-        let loads: Vec<FacetNodalLoads> = (0..node_i.len())
-            .map(|f| {
-                let x = f as f64 * 0.37 + 0.1;
-                FacetNodalLoads {
-                    node_i: NodeLoad {
-                        force: Vector3::new(x.sin(), x.cos() * 1e3, 1.0 / x),
-                        moment: Vector3::new(x * 1e-3, -x, x.exp().recip()),
-                    },
-                    node_j: NodeLoad {
-                        force: Vector3::new(-x.sin() * 1.1, x.cos(), x),
-                        moment: Vector3::new(x.ln(), 0.3 * x, -1e5 / x),
-                    },
-                }
+    }
+
+    #[test]
+    fn gather_equals_the_plain_sum_over_the_tetrahedra_bit_for_bit_with_any_thread_count() {
+        // Scattered tetrahedra (four distinct nodes each) over 300 nodes.
+        let n_nodes = 300u32;
+        let tet_nodes: Vec<[u32; 4]> = (0..2000u32)
+            .map(|t| {
+                let a = (t * 37 + 11) % n_nodes;
+                [0, 1, 2, 3].map(|k| (a + k * (1 + t % 53)) % n_nodes)
             })
+            .filter(|nn| (0..4).all(|a| (a + 1..4).all(|b| nn[a] != nn[b])))
             .collect();
-        let nf = NodeFacets::new(n_nodes, &node_i, &node_j);
-        let mut out = vec![NodeLoad::ZERO; n_nodes];
+        let loads: Vec<TetNodalLoads> = (0..tet_nodes.len())
+            .map(|t| [0, 1, 2, 3].map(|k| load(t as f64 * 0.37 + 0.1 * k as f64 + 0.05)))
+            .collect();
+        let nt = NodeTets::new(n_nodes as usize, &tet_nodes);
+        assert_eq!(nt.n_nodes(), n_nodes as usize);
+        assert_eq!(nt.entries.len(), 4 * tet_nodes.len());
+        let mut out = vec![NodeLoad::ZERO; n_nodes as usize];
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .expect("pool");
-            pool.install(|| nf.gather(&loads, &mut out));
+            pool.install(|| nt.gather(&loads, &mut out));
             for (n, o) in out.iter().enumerate() {
-                // Bitwise: the same sum in the same order, and the plain sum over the facets.
-                assert_eq!(*o, nf.node_load(n, &loads), "node {n}, {threads} threads");
+                // Bitwise: the plain sum over the tetrahedra in ascending order.
                 let mut plain = NodeLoad::ZERO;
-                for f in 0..node_i.len() {
-                    if node_i[f] as usize == n {
-                        plain += loads[f].node_i;
-                    }
-                    if node_j[f] as usize == n {
-                        plain += loads[f].node_j;
+                for (t, nn) in tet_nodes.iter().enumerate() {
+                    for (k, &q) in nn.iter().enumerate() {
+                        if q as usize == n {
+                            plain += loads[t][k];
+                        }
                     }
                 }
-                assert_eq!(*o, plain, "node {n}");
+                assert_eq!(*o, plain, "node {n}, {threads} threads");
             }
         }
+    }
+
+    #[test]
+    fn node_facets_lists_every_facet_side_once_in_ascending_order() {
+        let node_i = [0u32, 2, 1, 0, 3];
+        let node_j = [1u32, 0, 3, 2, 2];
+        let nf = NodeFacets::new(4, &node_i, &node_j);
+        assert_eq!(nf.n_nodes(), 4);
+        let facets =
+            |n: usize| -> Vec<(u32, bool)> { nf.of(n).iter().map(|e| (e.facet, e.is_j)).collect() };
+        assert_eq!(facets(0), vec![(0, false), (1, true), (3, false)]);
+        assert_eq!(facets(1), vec![(0, true), (2, false)]);
+        assert_eq!(facets(2), vec![(1, false), (3, true), (4, true)]);
+        assert_eq!(facets(3), vec![(2, true), (4, false)]);
     }
 }

@@ -32,13 +32,13 @@ use ldpmf_geometry::cell::{CellError, NodeMass};
 use ldpmf_geometry::tessellation::Facet;
 use nalgebra::Point3;
 
-use crate::kinematics::FacetNodalLoads;
+use crate::kinematics::NodeLoad;
 use crate::tetrahedron::{Tetrahedron, TetrahedronError};
 
 pub use dofs::{DOFS_PER_NODE, Dof, dof_index};
 pub use facets::{FacetArrays, FacetStates};
 pub use fibers::{CrossingResponse, FiberBridging, FiberBridgingError};
-pub use incidence::{NodeFacetEntry, NodeFacets};
+pub use incidence::{NodeFacetEntry, NodeFacets, NodeTetEntry, NodeTets, TetNodalLoads};
 
 /// Errors building or running a [`Model`].
 #[derive(Debug, thiserror::Error)]
@@ -96,6 +96,27 @@ pub enum ModelError {
         nodes: usize,
         /// Number of tets.
         tets: usize,
+    },
+    /// Facet k is not one of the 12 facets of tetrahedron k / 12 between two of its nodes.
+    #[error(
+        "model facet {facet}: tet {tet}, nodes ({node_i}, {node_j}); facet {facet} must be a \
+         facet of tet {expected_tet} (facets 12 t .. 12 t + 11 belong to tet t) between two of \
+         its nodes {tet_nodes:?}: pass the facets in the order \
+         ldpmf_geometry::tessellation::tessellate returns them for the same tets"
+    )]
+    FacetOfTet {
+        /// Facet.
+        facet: usize,
+        /// Its tetrahedron as given.
+        tet: usize,
+        /// Node I.
+        node_i: usize,
+        /// Node J.
+        node_j: usize,
+        /// The tetrahedron it must belong to, facet / 12.
+        expected_tet: usize,
+        /// That tetrahedron's nodes.
+        tet_nodes: [usize; 4],
     },
     /// A facet has a non-positive length or a negative area.
     #[error(
@@ -183,8 +204,10 @@ pub struct Model {
     pub params: MatrixParams,
     /// Mass properties of every node's cell (formulation.md §1.6), density `params.density`.
     pub masses: Vec<NodeMass>,
-    /// Node → facet incidence for the deterministic gather.
+    /// Node → facet incidence (the node-block tangent).
     pub node_facets: NodeFacets,
+    /// Node → tetrahedron incidence for the deterministic gather of the sweep.
+    pub node_tets: NodeTets,
     /// Fiber crossings with their history (formulation.md §4), when attached
     /// ([`Model::attach_fibers`]); read them with [`Model::fibers`].
     pub(crate) fibers: Option<FiberBridging>,
@@ -197,8 +220,8 @@ pub struct Model {
 pub(crate) struct SweepBuffers {
     /// Volumetric strain of every tetrahedron at the trial displacement.
     pub eps_v: Vec<f64>,
-    /// Loads of every facet on its two nodes.
-    pub facet_loads: Vec<FacetNodalLoads>,
+    /// Loads of every tetrahedron's facets on its four nodes.
+    pub tet_loads: Vec<TetNodalLoads>,
 }
 
 impl Model {
@@ -212,12 +235,6 @@ impl Model {
         params: MatrixParams,
     ) -> Result<Self, ModelError> {
         params.validate()?;
-        if facets.len() != 12 * tets.len() {
-            return Err(ModelError::FacetCount {
-                facets: facets.len(),
-                tets: tets.len(),
-            });
-        }
         let mut tet_objs = Vec::with_capacity(tets.len());
         let mut tet_nodes = Vec::with_capacity(tets.len());
         for (k, t) in tets.iter().enumerate() {
@@ -234,9 +251,10 @@ impl Model {
             );
             tet_nodes.push(t.map(|q| q as u32));
         }
-        let arrays = FacetArrays::from_tessellation(nodes, tets.len(), facets, &params)?;
+        let arrays = FacetArrays::from_tessellation(nodes, tets, facets, &params)?;
         let masses = ldpmf_geometry::cell::node_masses(nodes, tets, facets, params.density)?;
         let node_facets = NodeFacets::new(nodes.len(), &arrays.node_i, &arrays.node_j);
+        let node_tets = NodeTets::new(nodes.len(), &tet_nodes);
         let n_f = arrays.len();
         Ok(Self {
             nodes: nodes.to_vec(),
@@ -247,10 +265,11 @@ impl Model {
             params,
             masses,
             node_facets,
+            node_tets,
             fibers: None,
             buffers: SweepBuffers {
                 eps_v: vec![0.0; tets.len()],
-                facet_loads: vec![FacetNodalLoads::default(); n_f],
+                tet_loads: vec![[NodeLoad::ZERO; 4]; tets.len()],
             },
         })
     }

@@ -1,41 +1,47 @@
-//! The internal-force sweep (formulation.md §2, §3): volumetric strain per tetrahedron, then
-//! per facet strain → matrix law → loads on its two nodes, then a deterministic gather per node.
+//! The internal-force sweep (formulation.md §2, §3), one pass over the tetrahedra: per
+//! tetrahedron its volumetric strain, then per facet of it strain → matrix law → loads on its
+//! two nodes, summed on the tetrahedron's four nodes ([`super::TetNodalLoads`]); then a
+//! deterministic gather per node over its tetrahedra ([`super::NodeTets`]).
 //!
 //! Strains are total: ε = B q from the total DOFs q (reference configuration, as the VUEL with
 //! `LargeDefFlag = .false.`), and the law receives the increment ε − ε_committed. The trial
 //! state therefore depends only on (committed state, q), which is what an implicit solver needs.
 //!
+//! Why by tetrahedron: a facet's loads are summed where they are computed. The former
+//! per-facet load buffer (96 bytes per facet, written, then read back node by node) and its
+//! gather took 22 % of an explicit TPB step; the tetrahedra's loads are 192 bytes per 12
+//! facets and a node's gather reads about 19 of them instead of about 110 facet loads
+//! (docs/performance.md, "Facet loads summed per tetrahedron": −22 % per step).
+//!
 //! With fibers attached ([`super::Model::attach_fibers`], formulation.md §4.4), two more
-//! passes follow the facet pass, before the gather: every fiber crossing is updated from its
-//! committed state with the facet's trial crack opening and normal strain, and every facet
-//! with crossings gets its loads recomputed from matrix + bridging traction
-//! ([`super::fibers`]). Facets without crossings are not touched by them. (The crossings of a
-//! facet are a contiguous range of the crossing arrays; updating them in the facet pass would
-//! need one mutable sub-slice per facet, which rayon cannot hand out without allocating or
-//! `unsafe`; a pass over the crossings is parallel, allocation-free and costs nothing for
-//! facets without fibers.)
+//! passes follow, before the gather: every fiber crossing is updated from its committed state
+//! with the facet's trial crack opening and normal strain, and the loads of the bridging
+//! traction (Σ P_f n'_f)/A of every crossed facet are added to its tetrahedron's loads in
+//! ascending facet order ([`super::fibers`]). (The crossings of a facet are a contiguous range
+//! of the crossing arrays; updating them in the facet pass would need one mutable sub-slice
+//! per facet, which rayon cannot hand out without allocating or `unsafe`; a pass over the
+//! crossings is parallel, allocation-free and costs nothing for facets without fibers.)
 
 use ldpmf_constitutive::matrix::{
     FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, update,
 };
-use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::kinematics::{
     FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads,
 };
 
+use super::facets::FACETS_PER_TET;
 use super::{Model, ModelError};
 
-/// Facets per rayon task (large enough to amortize scheduling, small enough to balance).
-const FACET_CHUNK: usize = 4096;
-/// Tetrahedra per rayon task.
-const TET_CHUNK: usize = 2048;
+/// Tetrahedra per rayon task (256 × 12 facets: large enough to amortize scheduling, small
+/// enough to balance).
+const TET_CHUNK: usize = 256;
 
 /// One facet of the sweep: total strain from the two nodes' DOFs (formulation.md §2), the
 /// matrix law from the committed state (§3), the facet's loads on its nodes (§2). Pure and
-/// allocation-free. Facets with fiber crossings get their loads recomputed with the bridging
-/// traction (§4.4) by the fiber pass of [`Model::trial_forces`] (module doc).
+/// allocation-free. The loads of the bridging traction of facets with fiber crossings (§4.4)
+/// are added by the fiber pass of [`Model::trial_forces`] (module doc).
 #[inline]
 pub fn facet_response(
     params: &MatrixParams,
@@ -87,57 +93,59 @@ impl Model {
     /// not written.
     pub fn trial_forces(&mut self, u: &[NodeDofs], out: &mut [NodeLoad]) -> Result<(), ModelError> {
         self.check_lengths(u, out)?;
-        // 1. Volumetric strain per tetrahedron (finite, as the VUEL; tetrahedron.rs).
-        let tets = &self.tets;
-        let tet_nodes = &self.tet_nodes;
-        self.buffers
-            .eps_v
-            .par_iter_mut()
-            .with_min_len(TET_CHUNK)
-            .enumerate()
-            .for_each(|(t, e)| {
-                let nn = tet_nodes[t];
-                let du: [Vector3<f64>; 4] = nn.map(|q| u[q as usize].u);
-                *e = tets[t].volumetric_strain(&du);
-            });
-        // 2. Facets: law + loads into the per-facet buffer.
+        // 1. Per tetrahedron: its volumetric strain (finite, as the VUEL; tetrahedron.rs), then
+        //    its 12 facets (law, loads), their loads summed on its four nodes.
         let params = &self.params;
         let fa = &self.facets;
-        let eps_v = &self.buffers.eps_v;
+        let tets = &self.tets;
+        let tet_nodes = &self.tet_nodes;
         let committed = &self.states.committed;
         (
-            self.states.trial.par_iter_mut(),
-            self.states.trial_dissipation.par_iter_mut(),
-            self.buffers.facet_loads.par_iter_mut(),
+            self.states.trial.par_chunks_mut(FACETS_PER_TET),
+            self.states.trial_dissipation.par_chunks_mut(FACETS_PER_TET),
+            self.buffers.tet_loads.par_iter_mut(),
+            self.buffers.eps_v.par_iter_mut(),
         )
             .into_par_iter()
-            .with_min_len(FACET_CHUNK)
+            .with_min_len(TET_CHUNK)
             .enumerate()
-            .for_each(|(f, (trial, diss, loads))| {
-                let (up, l) = facet_response(
-                    params,
-                    &fa.geometry[f],
-                    &fa.constants[f],
-                    &committed[f],
-                    &u[fa.node_i[f] as usize],
-                    &u[fa.node_j[f] as usize],
-                    eps_v[fa.tet[f] as usize],
-                );
-                *trial = up.state;
-                *diss = up.dissipation;
-                *loads = l;
+            .for_each(|(t, (trial, diss, loads, e))| {
+                let q: [&NodeDofs; 4] = tet_nodes[t].map(|n| &u[n as usize]);
+                *e = tets[t].volumetric_strain(&q.map(|d| d.u));
+                let mut acc = [NodeLoad::ZERO; 4];
+                let first = FACETS_PER_TET * t;
+                for (k, (trial, diss)) in trial.iter_mut().zip(diss.iter_mut()).enumerate() {
+                    let f = first + k;
+                    let [ci, cj] = fa.corners[f].map(usize::from);
+                    let (up, l) = facet_response(
+                        params,
+                        &fa.geometry[f],
+                        &fa.constants[f],
+                        &committed[f],
+                        q[ci],
+                        q[cj],
+                        *e,
+                    );
+                    *trial = up.state;
+                    *diss = up.dissipation;
+                    acc[ci] += l.node_i;
+                    acc[cj] += l.node_j;
+                }
+                *loads = acc;
             });
-        // 2b. Fibers (formulation.md §4.4): crossings, then the loads of the crossed facets.
+        // 2. Fibers (formulation.md §4.4): crossings, then the bridging loads of the crossed
+        //    facets added to their tetrahedra in ascending facet order.
         if let Some(fibers) = self.fibers.as_mut() {
-            fibers.trial_sweep(
-                params,
-                fa,
-                &self.states.trial,
-                &mut self.buffers.facet_loads,
-            )?;
+            fibers.trial_sweep(params, fa, &self.states.trial)?;
+            for (&f, l) in fibers.bridging_loads() {
+                let [ci, cj] = fa.corners[f].map(usize::from);
+                let loads = &mut self.buffers.tet_loads[f / FACETS_PER_TET];
+                loads[ci] += l.node_i;
+                loads[cj] += l.node_j;
+            }
         }
-        // 3. Gather per node in ascending facet order (deterministic; incidence.rs).
-        self.node_facets.gather(&self.buffers.facet_loads, out);
+        // 3. Gather per node in ascending tetrahedron order (deterministic; incidence.rs).
+        self.node_tets.gather(&self.buffers.tet_loads, out);
         Ok(())
     }
 

@@ -11,7 +11,9 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::{Matrix6, Vector3};
 use rayon::prelude::*;
 
-use crate::kinematics::{FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads};
+use crate::kinematics::{NodeDofs, NodeLoad, facet_strain, nodal_loads};
+use crate::model::TetNodalLoads;
+use crate::model::facets::FACETS_PER_TET;
 use crate::model::stiffness::FacetModuli;
 use ldpmf_constitutive::matrix::{FacetStrain, FacetStress};
 
@@ -23,8 +25,8 @@ use super::{EndZoneForces, StructuralSystem, SystemError};
 /// Facet moduli of a whole system (one per LDPM facet).
 pub type SystemModuli = Vec<FacetModuli>;
 
-/// Facets per rayon task.
-const FACET_CHUNK: usize = 4096;
+/// Tetrahedra per rayon task (12 facets each).
+const TET_CHUNK: usize = 256;
 /// Nodes per rayon task.
 const NODE_CHUNK: usize = 512;
 
@@ -33,7 +35,7 @@ const NODE_CHUNK: usize = 512;
 pub struct StiffnessOperator {
     z: Vec<f64>,
     fz: Vec<f64>,
-    facet_loads: Vec<FacetNodalLoads>,
+    tet_loads: Vec<TetNodalLoads>,
     node_loads: Vec<NodeLoad>,
     fe: EndZoneForces,
 }
@@ -46,7 +48,7 @@ impl StiffnessOperator {
         Self {
             z: vec![0.0; nz],
             fz: vec![0.0; nz],
-            facet_loads: vec![FacetNodalLoads::default(); sys.model.n_facets()],
+            tet_loads: vec![[NodeLoad::ZERO; 4]; sys.model.tet_nodes.len()],
             node_loads: vec![NodeLoad::ZERO; sys.model.n_nodes()],
             fe: EndZoneForces::new(sys.end_zones.as_ref(), n_fe),
         }
@@ -105,18 +107,28 @@ impl StiffnessOperator {
                 theta: Vector3::new(s[3], s[4], s[5]),
             }
         };
-        self.facet_loads
+        // Per tetrahedron, its facets' loads summed on its four nodes (as the sweep,
+        // model/sweep.rs), then the gather over each node's tetrahedra.
+        self.tet_loads
             .par_iter_mut()
-            .with_min_len(FACET_CHUNK)
+            .with_min_len(TET_CHUNK)
             .enumerate()
-            .for_each(|(f, out)| {
-                let g = &fa.geometry[f];
-                let e = facet_strain(g, &node(fa.node_i[f]), &node(fa.node_j[f]));
-                *out = nodal_loads(g, &stress_of(f, &e));
+            .for_each(|(t, out)| {
+                let q = model.tet_nodes[t].map(node);
+                let mut acc = [NodeLoad::ZERO; 4];
+                for f in FACETS_PER_TET * t..FACETS_PER_TET * (t + 1) {
+                    let g = &fa.geometry[f];
+                    let [ci, cj] = fa.corners[f].map(usize::from);
+                    let e = facet_strain(g, &q[ci], &q[cj]);
+                    let l = nodal_loads(g, &stress_of(f, &e));
+                    acc[ci] += l.node_i;
+                    acc[cj] += l.node_j;
+                }
+                *out = acc;
             });
         model
-            .node_facets
-            .gather(&self.facet_loads, &mut self.node_loads);
+            .node_tets
+            .gather(&self.tet_loads, &mut self.node_loads);
         let nl = &self.node_loads;
         self.fz[..6 * model.n_nodes()]
             .par_chunks_mut(6)
