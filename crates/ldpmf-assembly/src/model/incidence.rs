@@ -21,40 +21,57 @@ const NODE_CHUNK: usize = 512;
 /// tetrahedron's node list (N, N mm; formulation.md §2).
 pub type TetNodalLoads = [NodeLoad; 4];
 
-/// CSR lists by node from `(node, entry)` pairs given in ascending entry order (a stable
-/// counting sort: every node's list keeps that order). Returns (offsets, entries).
-fn by_node<E: Copy>(n_nodes: usize, pairs: &[(u32, E)]) -> (Vec<u32>, Vec<E>) {
-    let mut offsets = vec![0u32; n_nodes + 1];
-    for &(n, _) in pairs {
-        offsets[n as usize + 1] += 1;
-    }
-    for k in 0..n_nodes {
-        offsets[k + 1] += offsets[k];
-    }
-    let mut fill = offsets.clone();
-    let mut entries = Vec::with_capacity(pairs.len());
-    // Every slot is written once below; start from copies of the first entry.
-    if let Some(&(_, first)) = pairs.first() {
-        entries.resize(pairs.len(), first);
-    }
-    for &(n, e) in pairs {
-        let slot = &mut fill[n as usize];
-        entries[*slot as usize] = e;
-        *slot += 1;
-    }
-    (offsets, entries)
-}
-
-/// Node → facet incidence in CSR form: the facets of node `n` are
-/// `entries[offsets[n]..offsets[n + 1]]`, ascending by facet, each with the side of the facet
-/// the node is on.
+/// Node → item incidence in CSR form: the entries of node `n` are
+/// `entries[offsets[n]..offsets[n + 1]]`, ascending by item (facet or tetrahedron).
 #[derive(Debug, Clone)]
-pub struct NodeFacets {
+pub struct Incidence<E> {
     /// Start of each node's entries; length nodes + 1.
     pub offsets: Vec<u32>,
-    /// (facet index, node is J) pairs.
-    pub entries: Vec<NodeFacetEntry>,
+    /// The entries of all nodes, node by node.
+    pub entries: Vec<E>,
 }
+
+impl<E: Copy> Incidence<E> {
+    /// From `(node, entry)` pairs given in ascending item order, every node below `n_nodes`
+    /// (a stable counting sort: every node's list keeps that order).
+    fn by_node(n_nodes: usize, pairs: &[(u32, E)]) -> Self {
+        let mut offsets = vec![0u32; n_nodes + 1];
+        for &(n, _) in pairs {
+            offsets[n as usize + 1] += 1;
+        }
+        for k in 0..n_nodes {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut fill = offsets.clone();
+        let mut entries = Vec::with_capacity(pairs.len());
+        // Every slot is written once below; start from copies of the first entry.
+        if let Some(&(_, first)) = pairs.first() {
+            entries.resize(pairs.len(), first);
+        }
+        for &(n, e) in pairs {
+            let slot = &mut fill[n as usize];
+            entries[*slot as usize] = e;
+            *slot += 1;
+        }
+        Self { offsets, entries }
+    }
+
+    /// Number of nodes.
+    #[inline]
+    pub fn n_nodes(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// Entries of node `n`.
+    #[inline]
+    pub fn of(&self, n: usize) -> &[E] {
+        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
+    }
+}
+
+/// Node → facet incidence: the facets of every node, ascending, each with the side of the
+/// facet the node is on.
+pub type NodeFacets = Incidence<NodeFacetEntry>;
 
 /// One entry of [`NodeFacets`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,33 +97,13 @@ impl NodeFacets {
                 ]
             })
             .collect();
-        let (offsets, entries) = by_node(n_nodes, &pairs);
-        Self { offsets, entries }
-    }
-
-    /// Number of nodes.
-    #[inline]
-    pub fn n_nodes(&self) -> usize {
-        self.offsets.len() - 1
-    }
-
-    /// Entries of node `n`.
-    #[inline]
-    pub fn of(&self, n: usize) -> &[NodeFacetEntry] {
-        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
+        Self::by_node(n_nodes, &pairs)
     }
 }
 
-/// Node → tetrahedron incidence in CSR form: the tetrahedra of node `n` are
-/// `entries[offsets[n]..offsets[n + 1]]`, ascending by tetrahedron, each with the node's
+/// Node → tetrahedron incidence: the tetrahedra of every node, ascending, each with the node's
 /// position in the tetrahedron's node list.
-#[derive(Debug, Clone)]
-pub struct NodeTets {
-    /// Start of each node's entries; length nodes + 1.
-    pub offsets: Vec<u32>,
-    /// (tetrahedron, corner) pairs.
-    pub entries: Vec<NodeTetEntry>,
-}
+pub type NodeTets = Incidence<NodeTetEntry>;
 
 /// One entry of [`NodeTets`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,20 +126,7 @@ impl NodeTets {
                 [0u8, 1, 2, 3].map(|corner| (nn[corner as usize], NodeTetEntry { tet, corner }))
             })
             .collect();
-        let (offsets, entries) = by_node(n_nodes, &pairs);
-        Self { offsets, entries }
-    }
-
-    /// Number of nodes.
-    #[inline]
-    pub fn n_nodes(&self) -> usize {
-        self.offsets.len() - 1
-    }
-
-    /// Entries of node `n`.
-    #[inline]
-    pub fn of(&self, n: usize) -> &[NodeTetEntry] {
-        &self.entries[self.offsets[n] as usize..self.offsets[n + 1] as usize]
+        Self::by_node(n_nodes, &pairs)
     }
 
     /// Sum of the loads `tet_loads` (one per tetrahedron) of node `n`'s tetrahedra on it, in

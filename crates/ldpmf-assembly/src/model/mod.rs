@@ -38,7 +38,7 @@ use crate::tetrahedron::{Tetrahedron, TetrahedronError};
 pub use dofs::{DOFS_PER_NODE, Dof, dof_index};
 pub use facets::{FacetArrays, FacetStates};
 pub use fibers::{CrossingResponse, FiberBridging, FiberBridgingError};
-pub use incidence::{NodeFacetEntry, NodeFacets, NodeTetEntry, NodeTets, TetNodalLoads};
+pub use incidence::{Incidence, NodeFacetEntry, NodeFacets, NodeTetEntry, NodeTets, TetNodalLoads};
 
 /// Errors building or running a [`Model`].
 #[derive(Debug, thiserror::Error)]
