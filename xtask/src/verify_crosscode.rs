@@ -38,8 +38,10 @@ pub struct Args {
     /// End time, s (default: the deck's total time).
     #[arg(long)]
     pub end_time: Option<f64>,
-    /// Output interval, s.
-    #[arg(long, default_value_t = 1e-3)]
+    /// Output interval, s: the curve's samples, from which the peak load is read (1e-4 s is
+    /// 1.5e-3 mm of the TPB's u; at 1e-3 s its samples missed the TPB's peak crest by 2.9 %,
+    /// docs/design/explicit-system.md).
+    #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
     /// Snapshot times, s (comma separated), written as VTU into `<out>/crosscode-<test>-vtu/`.
     #[arg(long, value_delimiter = ',')]
