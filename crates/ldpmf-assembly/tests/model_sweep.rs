@@ -4,6 +4,7 @@
 mod model_common;
 
 use ldpmf_assembly::kinematics::{NodeDofs, NodeLoad};
+use ldpmf_assembly::model::FacetArrays;
 use ldpmf_assembly::model::dofs::{from_flat, loads_to_flat, to_flat};
 use ldpmf_constitutive::matrix::MatrixParams;
 use model_common::*;
@@ -165,7 +166,7 @@ fn sweep_equals_the_sum_of_the_facet_responses() {
             &model.committed_states()[k],
             &u[i],
             &u[j],
-            eps_v[fa.tet[k] as usize],
+            eps_v[FacetArrays::tet_of(k)],
         );
         damaged += usize::from(up.dissipation > 0.0);
         plain[i] += l.node_i;

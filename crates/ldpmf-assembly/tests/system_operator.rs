@@ -5,6 +5,7 @@
 mod model_common;
 
 use ldpmf_assembly::constraint::DofSet;
+use ldpmf_assembly::model::FacetArrays;
 use ldpmf_assembly::model::dofs::Dof;
 use ldpmf_assembly::nalgebra::{Point3, Vector3};
 use ldpmf_assembly::system::fixtures::one_and_two_threads;
@@ -183,7 +184,7 @@ fn system_facet_tangent_predicts_the_stress_change_along_the_path() {
             model.facets.node_j[k] as usize,
         );
         let c = &model.states.committed[k];
-        let ev = model.volumetric_strains()[model.facets.tet[k] as usize];
+        let ev = model.volumetric_strains()[FacetArrays::tet_of(k)];
         let stress = |e: FacetStrain| {
             let d = FacetStrain::new(e.n - c.strain.n, e.m - c.strain.m, e.l - c.strain.l);
             update(&model.params, &model.facets.constants[k], c, d, ev)

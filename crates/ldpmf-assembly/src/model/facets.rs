@@ -28,9 +28,6 @@ pub struct FacetArrays {
     pub node_i: Vec<u32>,
     /// Node J of every facet.
     pub node_j: Vec<u32>,
-    /// Owning tetrahedron of every facet (its volumetric strain is shared, formulation.md §2):
-    /// `f / 12`.
-    pub tet: Vec<u32>,
     /// Positions of node I and node J in the owning tetrahedron's node list (0..4): the sweep
     /// sums a tetrahedron's facet loads on its four nodes (`incidence::TetNodalLoads`).
     pub corners: Vec<[u8; 2]>,
@@ -49,6 +46,13 @@ impl FacetArrays {
     #[inline]
     pub fn len(&self) -> usize {
         self.node_i.len()
+    }
+
+    /// Owning tetrahedron of facet `f` (its volumetric strain is shared, formulation.md §2):
+    /// `f / 12`, the order [`FacetArrays::from_tessellation`] checks.
+    #[inline]
+    pub fn tet_of(f: usize) -> usize {
+        f / FACETS_PER_TET
     }
 
     /// True when there is no facet.
@@ -77,7 +81,6 @@ impl FacetArrays {
         let mut out = Self {
             node_i: Vec::with_capacity(n),
             node_j: Vec::with_capacity(n),
-            tet: Vec::with_capacity(n),
             corners: Vec::with_capacity(n),
             geometry: Vec::with_capacity(n),
             volume: Vec::with_capacity(n),
@@ -118,7 +121,6 @@ impl FacetArrays {
             }
             out.node_i.push(f.i as u32);
             out.node_j.push(f.j as u32);
-            out.tet.push(f.tet as u32);
             out.corners.push(corners);
             out.geometry.push(FacetGeometry {
                 x_i: nodes[f.i],

@@ -12,7 +12,7 @@
 
 use rayon::prelude::*;
 
-use crate::kinematics::NodeLoad;
+use crate::kinematics::{FacetNodalLoads, NodeLoad};
 
 /// Nodes per rayon task in the gather.
 const NODE_CHUNK: usize = 512;
@@ -20,6 +20,14 @@ const NODE_CHUNK: usize = 512;
 /// Loads of the 12 facets of one tetrahedron on its four nodes, in the order of the
 /// tetrahedron's node list (N, N mm; formulation.md §2).
 pub type TetNodalLoads = [NodeLoad; 4];
+
+/// Adds a facet's loads on its nodes I and J to its tetrahedron's loads, the nodes at
+/// positions `corners` of the tetrahedron's node list (`FacetArrays::corners`).
+#[inline]
+pub fn add_facet_loads(tet: &mut TetNodalLoads, corners: [u8; 2], loads: &FacetNodalLoads) {
+    tet[usize::from(corners[0])] += loads.node_i;
+    tet[usize::from(corners[1])] += loads.node_j;
+}
 
 /// Node → item incidence in CSR form: the entries of node `n` are
 /// `entries[offsets[n]..offsets[n + 1]]`, ascending by item (facet or tetrahedron).

@@ -31,7 +31,8 @@ use crate::kinematics::{
     FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads,
 };
 
-use super::facets::FACETS_PER_TET;
+use super::facets::{FACETS_PER_TET, FacetArrays};
+use super::incidence::add_facet_loads;
 use super::{Model, ModelError};
 
 /// Tetrahedra per rayon task (256 × 12 facets: large enough to amortize scheduling, small
@@ -116,7 +117,8 @@ impl Model {
                 let first = FACETS_PER_TET * t;
                 for (k, (trial, diss)) in trial.iter_mut().zip(diss.iter_mut()).enumerate() {
                     let f = first + k;
-                    let [ci, cj] = fa.corners[f].map(usize::from);
+                    let corners = fa.corners[f];
+                    let [ci, cj] = corners.map(usize::from);
                     let (up, l) = facet_response(
                         params,
                         &fa.geometry[f],
@@ -128,8 +130,7 @@ impl Model {
                     );
                     *trial = up.state;
                     *diss = up.dissipation;
-                    acc[ci] += l.node_i;
-                    acc[cj] += l.node_j;
+                    add_facet_loads(&mut acc, corners, &l);
                 }
                 *loads = acc;
             });
@@ -138,10 +139,11 @@ impl Model {
         if let Some(fibers) = self.fibers.as_mut() {
             fibers.trial_sweep(params, fa, &self.states.trial)?;
             for (&f, l) in fibers.bridging_loads() {
-                let [ci, cj] = fa.corners[f].map(usize::from);
-                let loads = &mut self.buffers.tet_loads[f / FACETS_PER_TET];
-                loads[ci] += l.node_i;
-                loads[cj] += l.node_j;
+                add_facet_loads(
+                    &mut self.buffers.tet_loads[FacetArrays::tet_of(f)],
+                    fa.corners[f],
+                    l,
+                );
             }
         }
         // 3. Gather per node in ascending tetrahedron order (deterministic; incidence.rs).

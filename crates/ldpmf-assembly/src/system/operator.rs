@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use crate::kinematics::{NodeDofs, NodeLoad, facet_strain, nodal_loads};
 use crate::model::TetNodalLoads;
 use crate::model::facets::FACETS_PER_TET;
+use crate::model::incidence::add_facet_loads;
 use crate::model::stiffness::FacetModuli;
 use ldpmf_constitutive::matrix::{FacetStrain, FacetStress};
 
@@ -120,9 +121,7 @@ impl StiffnessOperator {
                     let g = &fa.geometry[f];
                     let [ci, cj] = fa.corners[f].map(usize::from);
                     let e = facet_strain(g, &q[ci], &q[cj]);
-                    let l = nodal_loads(g, &stress_of(f, &e));
-                    acc[ci] += l.node_i;
-                    acc[cj] += l.node_j;
+                    add_facet_loads(&mut acc, fa.corners[f], &nodal_loads(g, &stress_of(f, &e)));
                 }
                 *out = acc;
             });

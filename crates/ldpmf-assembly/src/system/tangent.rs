@@ -19,7 +19,7 @@ use ldpmf_constitutive::matrix::{FacetConstants, FacetState, FacetStrain, Matrix
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-use crate::model::Model;
+use crate::model::{FacetArrays, Model};
 
 /// Facets per rayon task.
 const FACET_CHUNK: usize = 2048;
@@ -67,7 +67,7 @@ pub fn trial_tangents_into(model: &Model, with_fibers: bool, out: &mut [FacetTan
                 t.strain.m - c.strain.m,
                 t.strain.l - c.strain.l,
             );
-            let ev = eps_v[fa.tet[f] as usize];
+            let ev = eps_v[FacetArrays::tet_of(f)];
             let s0 = t.stress;
             let mut m = Matrix3::zeros();
             for k in 0..3 {
