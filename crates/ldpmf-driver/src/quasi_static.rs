@@ -75,15 +75,17 @@
 //! docs/design/quasi-static.md): it did not reach equilibrium in 44 pseudo steps (plain
 //! residual 0.16–1.0), so it stays off until it is shown to pass a snap-back.
 //!
-//! **Rescue** ([`QuasiStaticOptions::rescues`], default: the other factor precision, then the
-//! tangent predictor). Which post-peak steps converge depends on the iteration path (the law
+//! **Rescue** ([`QuasiStaticOptions::rescues`], default: the other factor precision, the
+//! tangent predictor, the softening floor, then the stagnation fallback). Which post-peak steps
+//! converge depends on the iteration path (the law
 //! is non-smooth; docs/design/quasi-static.md, "Measured"): the same beam passed a stall with
 //! the f32 factor and not with the f64 one, or with one ordering and not another. So a step
 //! that fails at the minimum increment is not the end of the run: the solver changes the
 //! iteration path (next rescue of the list, on top of the earlier ones), resets the increment
 //! and retries from the same committed state; after [`RESCUE_SPAN_STEPS`] converged steps
 //! (beyond the crawl range: [`QuasiStaticOptions::crawl_attempts`]) the user's options return.
-//! Counted in [`SolverStats::rescues`] and [`SolverStats::rescued_steps`]; the run stops only
+//! Counted in [`SolverStats::rescues`], [`SolverStats::rescued_steps`] and, by the position of
+//! the rescue the step converged with, [`SolverStats::rescued_by`]; the run stops only
 //! when the list is exhausted. A step that spends its
 //! [`QuasiStaticOptions::step_krylov_budget`] over its cut attempts counts as failed at the
 //! minimum increment too: on a large specimen a cut cascade down to the minimum increment costs
@@ -288,6 +290,9 @@ pub const DEFAULT_STEADY_STEPS_TO_GROW: usize = 5;
 /// Converged steps beyond the crawl range a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
 
+/// Positions of the rescue list counted apart in [`SolverStats::rescued_by`].
+pub const RESCUE_POSITIONS: usize = 8;
+
 /// A change of the iteration path for a step that failed at the minimum increment
 /// ([`QuasiStaticOptions::rescues`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -386,6 +391,7 @@ impl Default for QuasiStaticOptions {
                 Rescue::OtherPrecision,
                 Rescue::NoExtrapolation,
                 Rescue::SofteningFloor,
+                Rescue::StagnationFallback,
             ],
             hold_gauge: false,
             accept_best_iterate: false,
@@ -682,6 +688,10 @@ pub struct SolverStats {
     pub rescues: usize,
     /// Of which the failed step then converged (the run went on).
     pub rescued_steps: usize,
+    /// The rescued steps by the position in [`QuasiStaticOptions::rescues`] of the rescue they
+    /// converged with (index 0: the first of the list, on its own; index k: the (k + 1)-th,
+    /// on top of the earlier ones; the last entry also counts later positions).
+    pub rescued_by: [usize; RESCUE_POSITIONS],
     /// Snap-backs passed by a bridge (module doc, "Bridge").
     pub bridges: usize,
     /// Pseudo steps of all bridges.
@@ -1884,6 +1894,7 @@ impl QuasiStaticSolver {
                     if rescuing {
                         rescuing = false;
                         self.stats.rescued_steps += 1;
+                        self.stats.rescued_by[next_rescue.clamp(1, RESCUE_POSITIONS) - 1] += 1;
                     }
                     // The rescues' span counts steps beyond the crawl range only, so that a
                     // crawl cannot end a span and start the list again.

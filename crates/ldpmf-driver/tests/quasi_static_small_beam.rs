@@ -516,12 +516,17 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
     assert_eq!(two.rescues, 2);
     assert_eq!(two.rescued_steps, 0);
     assert_eq!(two.cuts, 6, "two cuts per try: 0.001 and 0.0005 mm");
-    // The default list ends with the softening floor (hold the gauge, floor the softened
-    // facets, accept the best iterate): a third try, then the stop.
+    // The default list: the softening floor (hold the gauge, floor the softened facets,
+    // accept the best iterate) third, then the stagnation fallback (secant moduli on the
+    // softening facets when the corrections stagnate): a fourth try, then the stop.
     let defaults = QuasiStaticOptions::default().rescues;
-    assert_eq!(defaults.last(), Some(&Rescue::SofteningFloor));
-    let three = attempt(defaults);
-    assert_eq!((three.rescues, three.cuts), (3, 8));
+    assert_eq!(
+        defaults[2..],
+        [Rescue::SofteningFloor, Rescue::StagnationFallback]
+    );
+    let four = attempt(defaults);
+    assert_eq!((four.rescues, four.cuts), (4, 10));
+    assert_eq!(four.rescued_by, [0; 8], "no step was rescued");
 }
 
 #[test]
@@ -600,6 +605,8 @@ fn quasi_static_crawl_uses_the_rescues_then_stops() {
     );
     let (one, at) = attempt(vec![Rescue::NoExtrapolation]);
     assert_eq!((one.steps, one.rescues), (6, 1));
+    // A crawl is a failure found at a converged step: no failed step was rescued.
+    assert_eq!((one.rescued_steps, one.rescued_by), (0, [0; 8]));
     assert!((at - 6e-4).abs() < 1e-12, "{at}");
 }
 

@@ -1867,6 +1867,40 @@ pub fn fpz_csv(rows: &[FpzRow]) -> String {
     s
 }
 
+/// " (by the rescue's position in the list: 1st 3, 4th 1)" for the nonzero entries of
+/// [`SolverStats::rescued_by`], "" when no step was rescued.
+fn rescued_by_position(by: &[usize]) -> String {
+    let parts: Vec<String> = by
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| **n > 0)
+        .map(|(k, n)| {
+            let later = if k + 1 == by.len() { " or later" } else { "" };
+            format!("{} {n}", ordinal(k + 1) + later)
+        })
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (by the rescue's position in the list: {})",
+            parts.join(", ")
+        )
+    }
+}
+
+/// 1st, 2nd, 3rd, 4th, …
+fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
+}
+
 /// The solver section of summary.md for an explicit run.
 fn explicit_summary(s: &mut String, x: &ExplicitStats, control: Control) {
     let _ = writeln!(
@@ -1961,12 +1995,13 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 s,
                 "Steps accepted relaxed (residual between tolerance and acceptance): {} (worst \
                  {:.2e}); rescues (another iteration path after a failure at the minimum \
-                 increment): {}, of which the step then converged: {}; softening floor set or \
-                 raised after a failed line search: {} times.\n",
+                 increment): {}, of which the step then converged: {}{}; softening floor set \
+                 or raised after a failed line search: {} times.\n",
                 st.relaxed_steps,
                 st.worst_accepted_residual,
                 st.rescues,
                 st.rescued_steps,
+                rescued_by_position(&st.rescued_by),
                 st.floor_raises
             );
         }
@@ -2033,4 +2068,25 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ordinal, rescued_by_position};
+
+    #[test]
+    fn rescued_steps_are_listed_by_the_rescue_position() {
+        assert_eq!(rescued_by_position(&[0; 8]), "");
+        assert_eq!(
+            rescued_by_position(&[3, 0, 0, 1, 0, 0, 0, 2]),
+            " (by the rescue's position in the list: 1st 3, 4th 1, 8th or later 2)"
+        );
+        let names = [1, 2, 3, 4, 11, 12, 13, 21, 22, 23, 101].map(ordinal);
+        assert_eq!(
+            names,
+            [
+                "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "23rd", "101st"
+            ]
+        );
+    }
 }
