@@ -21,6 +21,11 @@ use super::ModelError;
 /// is facet k of tetrahedron t.
 pub const FACETS_PER_TET: usize = 12;
 
+/// Tetrahedra per rayon task of the passes over tetrahedra (the sweep and the matrix-free
+/// operator): 256 × 12 facets, large enough to amortize scheduling, small enough to balance.
+/// The results do not depend on it.
+pub(crate) const TET_CHUNK: usize = 256;
+
 /// Geometry and constants of all facets (fixed during a run).
 #[derive(Debug, Clone)]
 pub struct FacetArrays {

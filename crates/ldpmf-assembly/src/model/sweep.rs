@@ -31,13 +31,9 @@ use crate::kinematics::{
     FacetGeometry, FacetNodalLoads, NodeDofs, NodeLoad, facet_strain, nodal_loads,
 };
 
-use super::facets::{FACETS_PER_TET, FacetArrays};
+use super::facets::{FACETS_PER_TET, FacetArrays, TET_CHUNK};
 use super::incidence::add_facet_loads;
 use super::{Model, ModelError};
-
-/// Tetrahedra per rayon task (256 × 12 facets: large enough to amortize scheduling, small
-/// enough to balance).
-const TET_CHUNK: usize = 256;
 
 /// One facet of the sweep: total strain from the two nodes' DOFs (formulation.md §2), the
 /// matrix law from the committed state (§3), the facet's loads on its nodes (§2). Pure and

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::kinematics::{NodeDofs, NodeLoad, facet_strain, nodal_loads};
 use crate::model::TetNodalLoads;
-use crate::model::facets::FACETS_PER_TET;
+use crate::model::facets::{FACETS_PER_TET, TET_CHUNK};
 use crate::model::incidence::add_facet_loads;
 use crate::model::stiffness::FacetModuli;
 use ldpmf_constitutive::matrix::{FacetStrain, FacetStress};
@@ -26,8 +26,6 @@ use super::{EndZoneForces, StructuralSystem, SystemError};
 /// Facet moduli of a whole system (one per LDPM facet).
 pub type SystemModuli = Vec<FacetModuli>;
 
-/// Tetrahedra per rayon task (12 facets each).
-const TET_CHUNK: usize = 256;
 /// Nodes per rayon task.
 const NODE_CHUNK: usize = 512;
 
