@@ -65,6 +65,17 @@
 //! do not. However an attempt ends, its best iterate on the constraint is accepted (counted as
 //! relaxed) if it is within the acceptance tolerance.
 //!
+//! **Loose particles** ([`QuasiStaticOptions::loose_stiffness`], off by default;
+//! [`Rescue::LooseParticles`]). The node-by-node version of the floor: a correction that moves
+//! an LDPM node by more than `loose_factor` times the larger of the step's
+//! increment and `initial_increment_mm` marks that node; its unknowns get κ times their
+//! elastic diagonal added to the iteration matrix (preconditioner and products; × 10 if
+//! marked again, up to the elastic diagonal) for the rest of the attempt, and the correction
+//! is recomputed (at most [`LOOSE_RETRIES`] times). Every other facet keeps its tangent.
+//! Traced on the campaign's stalled fiber beams (docs/design/quasi-static.md, "Loose
+//! particles"): the nodes thrown are surface nodes at the corners of the notch (notch face,
+//! notch top and side face), whose few facets have all cracked.
+//!
 //! **Bridge** (experimental, off by default: [`QuasiStaticOptions::bridge_after_cuts`] = 0).
 //! After that many consecutive cuts of one step, the best iterate of the failed attempt is
 //! committed and relaxed at the same control value by pseudo steps that add a pseudo-viscous
@@ -108,7 +119,7 @@ use ldpmf_assembly::model::stiffness::FacetModuli;
 use ldpmf_assembly::system::condensation::ReducedAssembly;
 use ldpmf_assembly::system::operator::{StiffnessOperator, StiffnessPattern};
 use ldpmf_assembly::system::{
-    BlockTangent, FacetTangent, StaticCondensation, StructuralSystem, SystemError,
+    BlockTangent, FacetTangent, StaticCondensation, StructuralSystem, SystemError, SystemNode,
     trial_tangents_into,
 };
 
@@ -178,7 +189,8 @@ pub struct QuasiStaticOptions {
     /// at which the peers stop, even if the control target is not reached.
     pub stop_at: Option<(usize, f64)>,
     /// Print every correction to stderr: residual, line-search factor, Krylov iterations, Δλ,
-    /// load, the largest entry of the correction, the gauge misfit, the softening floor, and
+    /// load, the largest entry of the correction and its DOF (an LDPM node with its position),
+    /// the gauge misfit, the softening floor, the loose unknowns, and
     /// the crossings whose trial branch jumped from the committed one (new ruptures,
     /// pull-outs, debonding drops; the largest change of a crossing's force).
     pub trace: bool,
@@ -272,6 +284,22 @@ pub struct QuasiStaticOptions {
     /// converged state is too. 0 (default): never; [`Rescue::SofteningFloor`] sets
     /// [`DEFAULT_SOFTENING_FLOOR`].
     pub softening_floor: f64,
+    /// Stiffness of loose particles, a fraction κ of the elastic stiffness diagonal (module
+    /// doc, "Loose particles"). When a correction moves an LDPM node by more than
+    /// [`Self::loose_factor`] times the larger of the step's control increment and
+    /// `initial_increment_mm` (a particle or surface node whose facets have all softened:
+    /// nearly free, so that the Newton correction throws it by millimetres), the node's
+    /// unknowns get κ times their elastic diagonal added to the iteration matrix (in the
+    /// preconditioner and in the products alike; × 10 at each further such correction, up to
+    /// the elastic diagonal) for the rest of the attempt, and the correction is recomputed.
+    /// The residual is unchanged, so the converged state is too; those nodes converge as in
+    /// a modified Newton method. 0 (default): never; [`Rescue::LooseParticles`] sets
+    /// [`DEFAULT_LOOSE_STIFFNESS`].
+    pub loose_stiffness: f64,
+    /// The distance that marks a node loose ([`Self::loose_stiffness`]), as a multiple of the
+    /// larger of the step's control increment and `initial_increment_mm` (> 0; default
+    /// [`DEFAULT_LOOSE_FACTOR`]).
+    pub loose_factor: f64,
 }
 
 /// Increments up to this multiple of `min_increment_mm` count toward a crawl
@@ -310,10 +338,25 @@ pub enum Rescue {
     /// [`DEFAULT_SOFTENING_FLOOR`] unless one is set ([`QuasiStaticOptions::softening_floor`]),
     /// and accept an attempt's best iterate ([`QuasiStaticOptions::accept_best_iterate`]).
     SofteningFloor,
+    /// Stiffen the loose unknowns of the iteration matrix
+    /// ([`QuasiStaticOptions::loose_stiffness`], [`DEFAULT_LOOSE_STIFFNESS`] unless one is set).
+    LooseParticles,
 }
 
 /// The softening floor of [`Rescue::SofteningFloor`] when the options set none.
 pub const DEFAULT_SOFTENING_FLOOR: f64 = 1e-2;
+
+/// The loose-unknown stiffness of [`Rescue::LooseParticles`] when the options set none.
+pub const DEFAULT_LOOSE_STIFFNESS: f64 = 1e-2;
+
+/// Default [`QuasiStaticOptions::loose_factor`]: a correction that moves an LDPM node by more
+/// than 50 times the larger of the step's control increment and `initial_increment_mm` (0.1 mm
+/// with the defaults) marks the node loose. Ordinary corrections on the traced stalls moved
+/// nodes by 0.003–0.03 mm, the thrown ones by 1–10⁷ mm.
+pub const DEFAULT_LOOSE_FACTOR: f64 = 50.0;
+
+/// Recomputations of one correction with newly marked loose particles.
+pub const LOOSE_RETRIES: usize = 3;
 
 /// Floating-point format of the preconditioner's factor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -392,10 +435,13 @@ impl Default for QuasiStaticOptions {
                 Rescue::NoExtrapolation,
                 Rescue::SofteningFloor,
                 Rescue::StagnationFallback,
+                Rescue::LooseParticles,
             ],
             hold_gauge: false,
             accept_best_iterate: false,
             softening_floor: 0.0,
+            loose_stiffness: 0.0,
+            loose_factor: DEFAULT_LOOSE_FACTOR,
             landings_mm: Vec::new(),
             preconditioner_precision: Precision::F32,
             subtree_solves: true,
@@ -499,6 +545,20 @@ impl QuasiStaticOptions {
                 "softening_floor",
                 self.softening_floor.to_string(),
                 "give a fraction of the elastic moduli in [0, 1], e.g. 1e-3 (0: no floor)",
+            );
+        }
+        if !(self.loose_stiffness.is_finite() && (0.0..=1.0).contains(&self.loose_stiffness)) {
+            return bad(
+                "loose_stiffness",
+                self.loose_stiffness.to_string(),
+                "give a fraction of the elastic stiffness diagonal in [0, 1], e.g. 1e-2 (0: off)",
+            );
+        }
+        if !(self.loose_factor.is_finite() && self.loose_factor > 0.0) {
+            return bad(
+                "loose_factor",
+                self.loose_factor.to_string(),
+                "give a multiple of the step's increment > 0, e.g. 50",
             );
         }
         if !(self.average_reference.is_finite() && (0.0..=1.0).contains(&self.average_reference)) {
@@ -699,6 +759,11 @@ pub struct SolverStats {
     /// Work taken out by the bridges' pseudo-viscous forces, N mm (it closes the energy
     /// balance: external work = elastic + dissipated + this).
     pub bridge_work: f64,
+    /// Corrections recomputed because they moved loose particles
+    /// ([`QuasiStaticOptions::loose_stiffness`]).
+    pub loose_marks: usize,
+    /// The most loose unknowns of one attempt.
+    pub loose_unknowns_max: usize,
 }
 
 /// One converged step.
@@ -787,6 +852,12 @@ pub struct QuasiStaticSolver {
     /// Pseudo-viscous diagonal of the active bridge (module doc, "Bridge"); used when
     /// `bridging`.
     shift: Vec<f64>,
+    /// Stiffness added to the loose unknowns by the last factorization (module doc, "Loose
+    /// particles"); used when `loose_count > 0`.
+    loose: Vec<f64>,
+    loose_count: usize,
+    /// The iterated unknowns that are DOFs of LDPM nodes: (iterated index, z index).
+    ldpm_unknowns: Vec<(u32, u32)>,
     /// Current softening floor of the attempt (0: none; `QuasiStaticOptions::softening_floor`).
     floor_now: f64,
     bridging: bool,
@@ -913,6 +984,13 @@ impl QuasiStaticSolver {
                 }
             })
             .collect();
+        let n_ldpm_dofs = 6 * sys.model.n_nodes();
+        let ldpm_unknowns = (0..n)
+            .filter_map(|j| {
+                let z = sys.map.unknown_dof(full_index(j));
+                (z < n_ldpm_dofs).then_some((j as u32, z as u32))
+            })
+            .collect();
         let stats = SolverStats {
             factorizations: 1,
             factor_entries,
@@ -975,6 +1053,9 @@ impl QuasiStaticSolver {
             refactor_pending: false,
             softening_secant: false,
             shift: vec![0.0; n],
+            loose: vec![0.0; n],
+            loose_count: 0,
+            ldpm_unknowns,
             floor_now: 0.0,
             stiffness_diagonal,
             bridging: false,
@@ -1016,6 +1097,22 @@ impl QuasiStaticSolver {
             .map(|(v, w)| (v * w) * (v * w))
             .sum::<f64>()
             .sqrt()
+    }
+
+    /// Trace: the system DOF of iterated unknown `j` and, for an LDPM node, its position (mm).
+    fn describe_unknown(&self, sys: &StructuralSystem, j: usize) -> String {
+        let full = self
+            .condensation
+            .as_ref()
+            .map_or(j, |(c, _)| c.retained()[j]);
+        let d = sys.layout().dof_at(sys.map.unknown_dof(full));
+        match d.node {
+            SystemNode::Ldpm(k) => {
+                let x = sys.model.nodes[k];
+                format!("{d} ({:.1}, {:.1}, {:.1})", x.x, x.y, x.z)
+            }
+            _ => d.to_string(),
+        }
     }
 
     fn gauge_of(&self, q: &[f64], lambda: f64) -> f64 {
@@ -1101,15 +1198,70 @@ impl QuasiStaticSolver {
             }
         }
         let shift = self.bridging.then_some(self.shift.as_slice());
-        let k = match &self.condensation {
+        let mut k = match &self.condensation {
             Some((c, ra)) => c.reduce(ra, &self.pattern.assemble(sys, &self.moduli)?, shift)?,
             None => self.pattern.assemble_shifted(sys, &self.moduli, shift)?,
         };
+        if self.loose_count > 0 {
+            match &self.condensation {
+                Some((_, ra)) => ra.add_to_diagonal(&mut k, &self.loose),
+                None => self.pattern.add_to_diagonal(&mut k, &self.loose),
+            }
+        }
         self.stats.assembly_s += t0.elapsed().as_secs_f64();
         self.factor.factorize(&k)?;
         self.stats.factorizations += 1;
         self.stats.factor_s += t0.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// Loose particles (module doc): after a correction `a` (iterated unknowns first) that
+    /// moves an LDPM node by more than `cap` mm, that node's unknowns get κ =
+    /// `loose_stiffness` times their elastic diagonal added to the iteration matrix (× 10 if
+    /// they already had it, up to the elastic diagonal), for the rest of the attempt. True
+    /// when a node was so marked: the correction is then recomputed.
+    fn mark_loose(&mut self, a: &[f64], cap: f64) -> bool {
+        let kappa = self.options.loose_stiffness;
+        if kappa <= 0.0 {
+            return false;
+        }
+        let mut marked = false;
+        let mut i = 0;
+        while i < self.ldpm_unknowns.len() {
+            // The unknowns of one node are consecutive in `ldpm_unknowns`.
+            let node = self.ldpm_unknowns[i].1 / 6;
+            let mut end = i;
+            let mut far = false;
+            while end < self.ldpm_unknowns.len() && self.ldpm_unknowns[end].1 / 6 == node {
+                let (j, z) = self.ldpm_unknowns[end];
+                far |= z % 6 < 3 && a[j as usize].abs() > cap;
+                end += 1;
+            }
+            if far {
+                for &(j, _) in &self.ldpm_unknowns[i..end] {
+                    let (l, e) = (
+                        &mut self.loose[j as usize],
+                        self.stiffness_diagonal[j as usize],
+                    );
+                    let next = if *l > 0.0 {
+                        (10.0 * *l).min(e)
+                    } else {
+                        kappa * e
+                    };
+                    if next > *l {
+                        self.loose_count += usize::from(*l == 0.0);
+                        *l = next;
+                        marked = true;
+                    }
+                }
+            }
+            i = end;
+        }
+        if marked {
+            self.stats.loose_marks += 1;
+            self.stats.loose_unknowns_max = self.stats.loose_unknowns_max.max(self.loose_count);
+        }
+        marked
     }
 
     /// Iteration moduli from the last trial: secant, floored.
@@ -1180,6 +1332,11 @@ impl QuasiStaticSolver {
         }
         if self.bridging {
             for ((y, s), x) in y.iter_mut().zip(&self.shift).zip(x) {
+                *y += s * x;
+            }
+        }
+        if self.loose_count > 0 {
+            for ((y, s), x) in y.iter_mut().zip(&self.loose).zip(x) {
                 *y += s * x;
             }
         }
@@ -1407,6 +1564,12 @@ impl QuasiStaticSolver {
         let mut best = f64::INFINITY;
         let mut since_best = 0;
         self.softening_secant = false;
+        if self.loose_count > 0 {
+            // The loose particles of the last attempt are stiffened no more.
+            self.loose.fill(0.0);
+            self.loose_count = 0;
+            self.refactor_pending = true;
+        }
         self.floor_now = 0.0;
         self.best_rel = f64::INFINITY;
         // The predictor is a candidate too (an extrapolated increment keeps the gauge on τ).
@@ -1460,6 +1623,19 @@ impl QuasiStaticSolver {
                 // Still no solve: the tangent is far from the factor's positive matrix (many
                 // softened facets); once more with the softening floor set or raised.
                 self.linearize(sys)?;
+                self.refactor(sys)?;
+                self.refactor_pending = false;
+                self.load_direction(sys)?;
+                a.fill(0.0);
+                ia = self.gmres(sys, &mut a)?;
+            }
+            // Loose particles (module doc): a correction that throws an LDPM node far is
+            // recomputed with those nodes stiffened, a few times at most.
+            let cap = self.options.loose_factor * dtau.abs().max(self.options.initial_increment_mm);
+            for _ in 0..LOOSE_RETRIES {
+                if ia.is_none() || !self.mark_loose(&a[..n], cap) {
+                    break;
+                }
                 self.refactor(sys)?;
                 self.refactor_pending = false;
                 self.load_direction(sys)?;
@@ -1526,13 +1702,22 @@ impl QuasiStaticSolver {
                 self.krylov_tolerance = eta.clamp(self.options.cg_tolerance, forcing);
             }
             if self.options.trace {
-                let dq_max = self.w.a[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let (j_max, dq_max) =
+                    self.w.a[..n]
+                        .iter()
+                        .enumerate()
+                        .fold(
+                            (0, 0.0f64),
+                            |m, (j, v)| if v.abs() > m.1 { (j, v.abs()) } else { m },
+                        );
                 let misfit = self.gauge_of(&self.w.qt, lambda) - tau;
                 eprintln!(
                     "    tau {tau:.6} it {it:2} rel {rel:.3e} (from {rel_base:.3e}) alpha {alpha} \
-                     krylov {:?} dlambda {dl:.3e} R {reaction:.3} |dq| {dq_max:.3e} gauge {misfit:.1e} floor {:.0e} fibers {}",
+                     krylov {:?} dlambda {dl:.3e} R {reaction:.3} |dq| {dq_max:.3e} at {} gauge {misfit:.1e} floor {:.0e} loose {} fibers {}",
                     ia,
+                    self.describe_unknown(sys, j_max),
                     self.floor_now,
+                    self.loose_count,
                     trace_fiber_events(sys)
                 );
             }
@@ -1786,6 +1971,11 @@ impl QuasiStaticSolver {
             }
             Rescue::NoExtrapolation => self.options.extrapolate_predictor = false,
             Rescue::StagnationFallback => self.options.stagnation_fallback = true,
+            Rescue::LooseParticles => {
+                if self.options.loose_stiffness == 0.0 {
+                    self.options.loose_stiffness = DEFAULT_LOOSE_STIFFNESS;
+                }
+            }
             Rescue::SofteningFloor => {
                 self.options.hold_gauge = true;
                 self.options.accept_best_iterate = true;
@@ -1804,6 +1994,7 @@ impl QuasiStaticSolver {
         self.options.accept_best_iterate = o.accept_best_iterate;
         self.options.softening_floor = o.softening_floor;
         self.options.stagnation_fallback = o.stagnation_fallback;
+        self.options.loose_stiffness = o.loose_stiffness;
         self.refactor_pending = true;
     }
 
@@ -2017,5 +2208,88 @@ impl QuasiStaticSolver {
             }
         }
         Ok(self.stats)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use crate::setup::{BeamTest, build_beam};
+    use ldpmf_constitutive::matrix::MatrixParams;
+    use ldpmf_geometry::mesostructure::Mesostructure;
+
+    fn small_beam() -> crate::setup::BeamSystem {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let sc = Scenario::from_file(&root.join("data/scenarios/quasi_static_test_beam.ron"))
+            .expect("scenario");
+        let meso = Mesostructure::generate(&sc.mesostructure_spec()).expect("meso-structure");
+        let params = MatrixParams::from_ron_file(&root.join("data/materials/paper_table3.ron"))
+            .expect("material");
+        let test = BeamTest {
+            span_mm: 90.0,
+            ..BeamTest::default()
+        };
+        build_beam(&meso, params, &test).expect("beam")
+    }
+
+    #[test]
+    fn loose_particles_are_the_nodes_a_correction_throws_far() {
+        let b = small_beam();
+        let options = QuasiStaticOptions {
+            control_gauge: b.cmod,
+            loose_stiffness: 1e-2,
+            ..Default::default()
+        };
+        let mut s = QuasiStaticSolver::new(&b.system, options).expect("solver");
+        let n = s.q.len();
+        // A correction that moves one free LDPM node by 1 mm in y and every other unknown
+        // by far less than the cap.
+        let (j0, z0) = s.ldpm_unknowns[0];
+        let node = z0 / 6;
+        let of_node: Vec<usize> = s
+            .ldpm_unknowns
+            .iter()
+            .filter(|(_, z)| z / 6 == node)
+            .map(|&(j, _)| j as usize)
+            .collect();
+        assert_eq!(of_node.len(), 6, "a free node has six unknowns");
+        let mut a = vec![1e-4; n];
+        let uy = s
+            .ldpm_unknowns
+            .iter()
+            .find(|(_, z)| *z == 6 * node + 1)
+            .expect("u_y of the node")
+            .0 as usize;
+        a[uy] = 1.0;
+        let cap = 0.1;
+        assert!(s.mark_loose(&a, cap));
+        let e = s.stiffness_diagonal.clone();
+        for (j, (l, e)) in s.loose.iter().zip(&e).enumerate() {
+            let want = if of_node.contains(&j) { 1e-2 * e } else { 0.0 };
+            assert_eq!(*l, want, "unknown {j} (node {node}: {of_node:?})");
+        }
+        assert_eq!(s.loose_count, 6);
+        // Thrown again: × 10, up to the elastic diagonal.
+        let j0 = j0 as usize;
+        assert!(s.mark_loose(&a, cap));
+        assert!((s.loose[j0] / e[j0] - 1e-1).abs() < 1e-12);
+        let mut more = 0;
+        while s.mark_loose(&a, cap) {
+            more += 1;
+            assert!(more <= 2, "the elastic diagonal is reached after two more");
+        }
+        assert_eq!(s.loose[j0], e[j0], "nothing left to stiffen");
+        assert_eq!(s.loose_count, 6);
+        assert_eq!(s.stats.loose_unknowns_max, 6);
+        // Below the cap nothing is marked; with the option off neither.
+        a[uy] = 0.05;
+        s.loose.fill(0.0);
+        s.loose_count = 0;
+        assert!(!s.mark_loose(&a, cap));
+        a[uy] = 1.0;
+        s.options.loose_stiffness = 0.0;
+        assert!(!s.mark_loose(&a, cap));
+        assert!(s.loose.iter().all(|&l| l == 0.0));
     }
 }

@@ -260,6 +260,25 @@ fn quasi_static_softening_floor_changes_the_path_not_the_curve() {
 }
 
 #[test]
+fn quasi_static_loose_particles_change_the_path_not_the_curve() {
+    // Stiffening the nodes a correction throws far (`loose_stiffness`) changes the iteration
+    // matrix only. With `loose_factor: 0.5` ordinary corrections of the fiber beam mark nodes
+    // too (a node moved by more than half the step's increment), so the stiffened iteration
+    // runs through the peak; converged to a tight tolerance, its curve is the plain one at
+    // the common CMODs (the landings).
+    let common = "tolerance: 1e-5, acceptance_tolerance: 1e-4, landings_mm: [0.05, 0.1, 0.15]";
+    let (r0, s0) = run_fiber_beam(
+        &format!("{common}, loose_stiffness: 1e-2, loose_factor: 0.5"),
+        0.2,
+    );
+    let (r1, s1) = run_fiber_beam(&format!("{common}, loose_stiffness: 0.0"), 0.2);
+    eprintln!("loose {s0:?}\nplain {s1:?}");
+    assert!(s0.loose_marks > 0, "nodes were marked: {s0:?}");
+    assert_eq!((s1.loose_marks, s1.loose_unknowns_max), (0, 0));
+    assert_same_curve(&r0, &r1);
+}
+
+#[test]
 fn quasi_static_first_step_equals_the_linear_elastic_solution() {
     let mut b = beam();
     let cmod = b.cmod;
@@ -362,6 +381,20 @@ fn quasi_static_options_errors_name_the_field() {
             ..base.clone()
         },
         "softening_floor",
+    );
+    bad(
+        QuasiStaticOptions {
+            loose_stiffness: -1e-2,
+            ..base.clone()
+        },
+        "loose_stiffness",
+    );
+    bad(
+        QuasiStaticOptions {
+            loose_factor: 0.0,
+            ..base.clone()
+        },
+        "loose_factor",
     );
     bad(
         QuasiStaticOptions {
@@ -518,15 +551,20 @@ fn quasi_static_rescues_are_tried_before_the_run_stops() {
     assert_eq!(two.cuts, 6, "two cuts per try: 0.001 and 0.0005 mm");
     // The default list: the softening floor (hold the gauge, floor the softened facets,
     // accept the best iterate) third, then the stagnation fallback (secant moduli on the
-    // softening facets when the corrections stagnate): a fourth try, then the stop.
+    // softening facets when the corrections stagnate), then the loose particles (stiffen the
+    // nodes a correction throws far): a fifth try, then the stop.
     let defaults = QuasiStaticOptions::default().rescues;
     assert_eq!(
         defaults[2..],
-        [Rescue::SofteningFloor, Rescue::StagnationFallback]
+        [
+            Rescue::SofteningFloor,
+            Rescue::StagnationFallback,
+            Rescue::LooseParticles
+        ]
     );
-    let four = attempt(defaults);
-    assert_eq!((four.rescues, four.cuts), (4, 10));
-    assert_eq!(four.rescued_by, [0; 8], "no step was rescued");
+    let five = attempt(defaults);
+    assert_eq!((five.rescues, five.cuts), (5, 12));
+    assert_eq!(five.rescued_by, [0; 8], "no step was rescued");
 }
 
 #[test]

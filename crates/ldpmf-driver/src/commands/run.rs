@@ -1996,13 +1996,16 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 "Steps accepted relaxed (residual between tolerance and acceptance): {} (worst \
                  {:.2e}); rescues (another iteration path after a failure at the minimum \
                  increment): {}, of which the step then converged: {}{}; softening floor set \
-                 or raised after a failed line search: {} times.\n",
+                 or raised after a failed line search: {} times; corrections recomputed with \
+                 loose particles stiffened: {} (at most {} unknowns).\n",
                 st.relaxed_steps,
                 st.worst_accepted_residual,
                 st.rescues,
                 st.rescued_steps,
                 rescued_by_position(&st.rescued_by),
-                st.floor_raises
+                st.floor_raises,
+                st.loose_marks,
+                st.loose_unknowns_max
             );
         }
         Some(x) => explicit_summary(&mut s, x, control),
