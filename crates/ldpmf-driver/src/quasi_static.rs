@@ -852,11 +852,12 @@ pub struct QuasiStaticSolver {
     /// Pseudo-viscous diagonal of the active bridge (module doc, "Bridge"); used when
     /// `bridging`.
     shift: Vec<f64>,
-    /// Stiffness added to the loose unknowns by the last factorization (module doc, "Loose
-    /// particles"); used when `loose_count > 0`.
+    /// Stiffness added to the loose unknowns in the current attempt (module doc, "Loose
+    /// particles"), in the products and at every factorization; used when `loose_count > 0`.
     loose: Vec<f64>,
     loose_count: usize,
-    /// The iterated unknowns that are DOFs of LDPM nodes: (iterated index, z index).
+    /// The iterated unknowns that are DOFs of LDPM nodes: (iterated index, z index), by z
+    /// (so the unknowns of one node are consecutive).
     ldpm_unknowns: Vec<(u32, u32)>,
     /// Current softening floor of the attempt (0: none; `QuasiStaticOptions::softening_floor`).
     floor_now: f64,
@@ -985,12 +986,13 @@ impl QuasiStaticSolver {
             })
             .collect();
         let n_ldpm_dofs = 6 * sys.model.n_nodes();
-        let ldpm_unknowns = (0..n)
+        let mut ldpm_unknowns: Vec<(u32, u32)> = (0..n)
             .filter_map(|j| {
                 let z = sys.map.unknown_dof(full_index(j));
                 (z < n_ldpm_dofs).then_some((j as u32, z as u32))
             })
             .collect();
+        ldpm_unknowns.sort_unstable_by_key(|&(_, z)| z);
         let stats = SolverStats {
             factorizations: 1,
             factor_entries,
