@@ -265,7 +265,9 @@ fn quasi_static_loose_particles_change_the_path_not_the_curve() {
     // matrix only. With `loose_factor: 0.5` ordinary corrections of the fiber beam mark nodes
     // too (a node moved by more than half the step's increment), so the stiffened iteration
     // runs through the peak; converged to a tight tolerance, its curve is the plain one at
-    // the common CMODs (the landings).
+    // the common CMODs (the landings) within the 5e-3 of the peak of the other path tests.
+    // The two step sequences differ, and on this path-dependent beam that alone moves the
+    // load: measured 4.7e-3 of the peak at CMOD 0.1 mm, 3.0e-3 or less at the other CMODs.
     let common = "tolerance: 1e-5, acceptance_tolerance: 1e-4, landings_mm: [0.05, 0.1, 0.15]";
     let (r0, s0) = run_fiber_beam(
         &format!("{common}, loose_stiffness: 1e-2, loose_factor: 0.5"),
