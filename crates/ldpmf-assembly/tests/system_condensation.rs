@@ -225,25 +225,6 @@ fn check_product(sys: StructuralSystem) {
     assert!(d < 1e-10, "condensed matrix vs condensed product: {d:e}");
     let diag = ra.diagonal(&k_r);
     assert!(diag.iter().all(|&v| v > 0.0), "positive diagonal");
-    // A shift added after the reduction (`add_to_diagonal`, the solver's loose particles)
-    // is the shift given to it.
-    let mut k_later = c.reduce(&ra, &k_full, None).unwrap();
-    ra.add_to_diagonal(&mut k_later, &shift);
-    let d = rel_diff(k_later.val(), k_r.val());
-    assert!(
-        d < 1e-14,
-        "diagonal added later vs shifted reduction: {d:e}"
-    );
-    // The same on the full pattern.
-    let pattern = StiffnessPattern::new(&sys);
-    let shift_full = random(n, 6, 100.0);
-    let mut k_added = pattern.assemble(&sys, &moduli).unwrap();
-    pattern.add_to_diagonal(&mut k_added, &shift_full);
-    let k_shifted = pattern
-        .assemble_shifted(&sys, &moduli, Some(&shift_full))
-        .unwrap();
-    let d = rel_diff(k_added.val(), k_shifted.val());
-    assert!(d < 1e-14, "diagonal added vs shifted assembly: {d:e}");
 }
 
 #[test]

@@ -1199,17 +1199,22 @@ impl QuasiStaticSolver {
                 m.tangential = (0.5 * (d[(1, 1)] + d[(2, 2)])).max(et);
             }
         }
-        let shift = self.bridging.then_some(self.shift.as_slice());
-        let mut k = match &self.condensation {
+        // The diagonal added to the matrix: the bridge's pseudo-viscosity and the loose
+        // particles' stiffness.
+        let with_loose: Vec<f64>;
+        let shift = if self.loose_count > 0 {
+            let bridge = self.bridging;
+            with_loose = (self.shift.iter().zip(&self.loose))
+                .map(|(s, l)| if bridge { s + l } else { *l })
+                .collect();
+            Some(with_loose.as_slice())
+        } else {
+            self.bridging.then_some(self.shift.as_slice())
+        };
+        let k = match &self.condensation {
             Some((c, ra)) => c.reduce(ra, &self.pattern.assemble(sys, &self.moduli)?, shift)?,
             None => self.pattern.assemble_shifted(sys, &self.moduli, shift)?,
         };
-        if self.loose_count > 0 {
-            match &self.condensation {
-                Some((_, ra)) => ra.add_to_diagonal(&mut k, &self.loose),
-                None => self.pattern.add_to_diagonal(&mut k, &self.loose),
-            }
-        }
         self.stats.assembly_s += t0.elapsed().as_secs_f64();
         self.factor.factorize(&k)?;
         self.stats.factorizations += 1;

@@ -596,14 +596,6 @@ impl ReducedAssembly {
     pub fn diagonal(&self, k: &SparseColMat<usize, f64>) -> Vec<f64> {
         self.diagonal.iter().map(|&p| k.val()[p]).collect()
     }
-
-    /// Adds `add[j]` to the diagonal entry j of a condensed matrix on this pattern.
-    pub fn add_to_diagonal(&self, k: &mut SparseColMat<usize, f64>, add: &[f64]) {
-        let v = k.val_mut();
-        for (&p, a) in self.diagonal.iter().zip(add) {
-            v[p] += a;
-        }
-    }
 }
 
 impl InteriorBlock {

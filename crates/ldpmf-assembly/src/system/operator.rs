@@ -322,16 +322,6 @@ impl StiffnessPattern {
             .collect()
     }
 
-    /// Adds `add[j]` to the diagonal entry j of a matrix assembled on this pattern (the
-    /// pattern holds every diagonal entry: each unknown couples to itself).
-    pub fn add_to_diagonal(&self, k: &mut SparseColMat<usize, f64>, add: &[f64]) {
-        for (j, a) in add.iter().enumerate().take(self.n) {
-            if let Some(p) = self.position(j, j) {
-                k.val_mut()[p] += a;
-            }
-        }
-    }
-
     #[inline]
     fn position(&self, row: usize, col: usize) -> Option<usize> {
         let r = &self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]];
