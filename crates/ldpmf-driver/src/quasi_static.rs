@@ -1233,36 +1233,30 @@ impl QuasiStaticSolver {
             return false;
         }
         let mut marked = false;
-        let mut i = 0;
-        while i < self.ldpm_unknowns.len() {
-            // The unknowns of one node are consecutive in `ldpm_unknowns`.
-            let node = self.ldpm_unknowns[i].1 / 6;
-            let mut end = i;
-            let mut far = false;
-            while end < self.ldpm_unknowns.len() && self.ldpm_unknowns[end].1 / 6 == node {
-                let (j, z) = self.ldpm_unknowns[end];
-                far |= z % 6 < 3 && a[j as usize].abs() > cap;
-                end += 1;
+        // `ldpm_unknowns` is sorted by DOF, so each chunk is the unknowns of one node.
+        for node in self.ldpm_unknowns.chunk_by(|p, q| p.1 / 6 == q.1 / 6) {
+            let far = node
+                .iter()
+                .any(|&(j, z)| z % 6 < 3 && a[j as usize].abs() > cap);
+            if !far {
+                continue;
             }
-            if far {
-                for &(j, _) in &self.ldpm_unknowns[i..end] {
-                    let (l, e) = (
-                        &mut self.loose[j as usize],
-                        self.stiffness_diagonal[j as usize],
-                    );
-                    let next = if *l > 0.0 {
-                        (10.0 * *l).min(e)
-                    } else {
-                        kappa * e
-                    };
-                    if next > *l {
-                        self.loose_count += usize::from(*l == 0.0);
-                        *l = next;
-                        marked = true;
-                    }
+            for &(j, _) in node {
+                let (l, e) = (
+                    &mut self.loose[j as usize],
+                    self.stiffness_diagonal[j as usize],
+                );
+                let next = if *l > 0.0 {
+                    (10.0 * *l).min(e)
+                } else {
+                    kappa * e
+                };
+                if next > *l {
+                    self.loose_count += usize::from(*l == 0.0);
+                    *l = next;
+                    marked = true;
                 }
             }
-            i = end;
         }
         if marked {
             self.stats.loose_marks += 1;
