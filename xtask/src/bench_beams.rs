@@ -783,22 +783,31 @@ fn report(
     let _ = writeln!(
         s,
         "## Fibers bridging the crack per band (paper Tables 5 and 6)\n\n\
-         Two counts per run, in thirds of the ligament. **Crack**: at each run's last \
+         Three counts per run, in thirds of the ligament. **Crack**: at each run's last \
          converged step (the paper: at the end of the test), the fibers crossing an opened \
          facet (|w| > `crack_min_opening_mm`, 0.01 mm) within d_a of the crack plane; a fiber \
          counts once, in the band of its widest crossing (`postprocess::fiber_bands`, \
-         `fibers_crack.csv` lists them). **Plane**: the fibers crossing the flat plane of the \
-         notch on the ligament, as placed (`plane_counts`, `fibers_plane.csv`; geometric, the \
-         same for any solver). PASS: our mean within {:.0} % of Table 6's mean.\n",
+         `fibers_crack.csv` lists them). **Active**: of those, the fibers whose widest \
+         crossing opens by more than 2 v_d and still bridges (the paper's rule for active \
+         fibers, §4.2; 2 v_d = 0.094 mm SF, 0.300 mm MS2), at the same step. **Plane**: the fibers crossing the flat plane of \
+         the notch on the ligament, as placed (`plane_counts`, `fibers_plane.csv`; geometric, \
+         the same for any solver). The paper does not say which rule its Table 6 used; the \
+         crack rule is the one this report has gated on from the start, the other two are \
+         shown beside it. PASS: our mean within {:.0} % of Table 6's mean.\n",
         100.0 * COUNT_TOLERANCE
     );
     let mut count_csv = String::from(
         "rule,mix,band,ours_mean,ours_std,n,table6_mean,table5_mean,ratio_to_table6,pass\n",
     );
-    let rules: [(&str, &str, CountOf); 2] = [
+    let rules: [(&str, &str, CountOf); 3] = [
         ("crack", "the crack (last converged step)", |r| {
             r.bands.map(|b| b.crossing)
         }),
+        (
+            "active",
+            "the crack and active: opening > 2 v_d (last converged step)",
+            |r| r.bands.map(|b| b.active),
+        ),
         ("plane", "the flat crack plane (as placed)", |r| r.plane),
     ];
     for (rule, title, get) in rules {

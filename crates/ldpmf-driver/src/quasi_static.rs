@@ -1408,10 +1408,17 @@ impl QuasiStaticSolver {
         let mut cs = vec![0.0; m];
         let mut sn = vec![0.0; m];
         let mut g = vec![0.0; m + 1];
+        let mut x_zero = x.iter().all(|v| *v == 0.0);
         while result.is_none() && total < self.options.cg_max_iterations {
-            self.apply_bordered(sys, x, &mut ax)?;
-            for i in 0..n1 {
-                basis[0][i] = rhs[i] - ax[i];
+            if x_zero {
+                // The usual start from 0: r = b, no product.
+                basis[0].copy_from_slice(&rhs);
+                x_zero = false;
+            } else {
+                self.apply_bordered(sys, x, &mut ax)?;
+                for i in 0..n1 {
+                    basis[0][i] = rhs[i] - ax[i];
+                }
             }
             let beta = dot(&basis[0], &basis[0]).sqrt();
             if beta <= tol {
