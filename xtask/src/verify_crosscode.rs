@@ -790,8 +790,9 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         } else {
             failed.push(format!(
                 "{name}: peak {peak:.1} N differs from our explicit peak {ep:.1} N by {diff:+.2} % \
-                 (tolerance {:.0} %; the explicit curve is {}: rerun it with less added mass, \
-                 --target-dt)",
+                 (tolerance {:.0} %; the explicit curve is {}; its raw peak is a crest of the \
+                 load's oscillation as the crack runs, with physical masses too: \
+                 docs/verification.md §9)",
                 100.0 * EXPLICIT_PEAK_TOLERANCE,
                 args.out.join("crosscode-tpb.csv").display()
             ));
