@@ -789,9 +789,9 @@ fn report(
          counts once, in the band of its widest crossing (`postprocess::fiber_bands`, \
          `fibers_crack.csv` lists them). **Active**: of those, the fibers whose widest \
          crossing opens by more than 2 v_d and still bridges (the paper's rule for active \
-         fibers, §4.2; 2 v_d = 0.094 mm SF, 0.300 mm MS2), at the same step. **Plane**: the fibers crossing the flat plane of \
-         the notch on the ligament, as placed (`plane_counts`, `fibers_plane.csv`; geometric, \
-         the same for any solver). The paper does not say which rule its Table 6 used; the \
+         fibers, §4.2; 2 v_d = 0.094 mm SF, 0.300 mm MS2), at the same step. **Plane**: the \
+         fibers crossing the flat plane of the notch on the ligament, as placed \
+         (`plane_counts`, `fibers_plane.csv`; geometric, the same for any solver). The paper does not say which rule its Table 6 used; the \
          crack rule is the one this report has gated on from the start, the other two are \
          shown beside it. PASS: our mean within {:.0} % of Table 6's mean.\n",
         100.0 * COUNT_TOLERANCE
