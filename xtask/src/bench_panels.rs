@@ -12,12 +12,13 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use ldpmf_driver::plot::write_plan_png;
 use ldpmf_driver::postprocess::PointMm;
 use ldpmf_driver::postprocess::astm_c1550::{self, AstmC1550Result};
 use ldpmf_driver::postprocess::curve::integral_up_to;
 use ldpmf_driver::postprocess::panel_cracks::{
-    CrackFacet, CrackPattern, CrackPatternOptions, LoadDrop, find_radial_cracks, load_drops,
-    steep_drops,
+    ANGLE_TOLERANCE_DEG, CrackFacet, CrackPattern, CrackPatternOptions, LoadDrop, crack_map,
+    find_radial_cracks, load_drops, steep_drops,
 };
 use ldpmf_driver::scenario::Scenario;
 use ldpmf_driver::setup::panel::PIVOT_ANGLES_DEG;
@@ -44,8 +45,6 @@ pub const QUICK_MIXES: [&str; 2] = ["p600_plain", "p600_sf039"];
 /// A load drop is a fall of at least this fraction of the peak load (module doc of
 /// `postprocess::panel_cracks`).
 pub const DROP_FRACTION: f64 = 0.05;
-/// Tolerance of "three radial cracks at 120°" (issue #7: 120 ± 20°).
-pub const ANGLE_TOLERANCE_DEG: f64 = 20.0;
 
 /// One panel mix.
 #[derive(Debug, Clone, Copy)]
@@ -119,6 +118,9 @@ pub struct PanelRun {
     pub energy_j: f64,
     /// Radial cracks of the last state, or why there are none.
     pub cracks: Result<CrackPattern, String>,
+    /// File name (in the report folder) of its crack map (`panel_cracks::crack_map`), or why
+    /// there is none.
+    pub crack_map: Result<String, String>,
     /// Load drops (a fall, then a rise again; `load_drops`).
     pub drops: Vec<LoadDrop>,
     /// Steep drops (falls steeper than the initial stiffness; `steep_drops`).
@@ -206,13 +208,38 @@ pub fn read_last_facets(dir: &Path) -> Result<(PathBuf, Vec<CrackFacet>), String
     Ok((path, facets))
 }
 
-fn analyse(run: RunRecord, options: &CrackPatternOptions) -> PanelRun {
+/// The panel results of `run` of `mix`; its crack map goes to `report_dir`.
+fn analyse(
+    run: RunRecord,
+    options: &CrackPatternOptions,
+    mix: &PanelMix,
+    report_dir: &Path,
+) -> PanelRun {
     let astm = astm_c1550::evaluate(&run.x_mm, &run.load_n).ok();
     let energy_j = astm.as_ref().map_or(0.0, |_| {
         integral_up_to(&run.x_mm, &run.load_n, None).0 * 1e-3
     });
-    let cracks = read_last_facets(&run.dir)
-        .and_then(|(_, f)| find_radial_cracks(&f, options).map_err(|e| e.to_string()));
+    let facets = read_last_facets(&run.dir).map(|(_, f)| f);
+    let cracks = facets
+        .as_ref()
+        .map_err(Clone::clone)
+        .and_then(|f| find_radial_cracks(f, options).map_err(|e| e.to_string()));
+    let crack_map = match (&facets, &cracks) {
+        (Ok(f), Ok(p)) => {
+            let name = format!("panels-{}-seed{}-cracks.png", mix.key, run.meta.seed);
+            let title = format!(
+                "round panel {}, seed {}: cracked bottom layer at {:.3} mm",
+                mix.label,
+                run.meta.seed,
+                run.reached_mm()
+            );
+            let map = crack_map(f, options, p, options.outer_radius_mm, &title);
+            write_plan_png(&map, &report_dir.join(&name), 700)
+                .map(|_| name)
+                .map_err(|e| e.to_string())
+        }
+        (Err(e), _) | (_, Err(e)) => Err(e.clone()),
+    };
     let drops = load_drops(&run.x_mm, &run.load_n, DROP_FRACTION).unwrap_or_default();
     let steep = steep_drops(&run.x_mm, &run.load_n, DROP_FRACTION)
         .ok()
@@ -223,6 +250,7 @@ fn analyse(run: RunRecord, options: &CrackPatternOptions) -> PanelRun {
         astm,
         energy_j,
         cracks,
+        crack_map,
         drops,
         steep,
     }
@@ -284,14 +312,8 @@ pub fn run(args: Args) -> XResult {
                 .map_err(|e| format!("{}: {e}", src.display()))?,
             _ => return Err(format!("{}: not a panel test", src.display()).into()),
         };
-        let options = CrackPatternOptions::for_panel(
-            cyl.center_mm[0],
-            cyl.center_mm[1],
-            cyl.center_mm[2],
-            cyl.diameter_mm,
-            cyl.height_mm,
-        )
-        .with_supports(support_diameter, PIVOT_ANGLES_DEG);
+        let options =
+            CrackPatternOptions::for_round_panel(&cyl, support_diameter, PIVOT_ANGLES_DEG);
         let target = a
             .target_mm
             .or(a.quick.then_some(QUICK_TARGET_MM))
@@ -325,7 +347,11 @@ pub fn run(args: Args) -> XResult {
         .zip(&crack_options)
         .zip(all_runs.chunks(seeds.len().max(1)))
         .map(|((mix, options), runs)| {
-            let runs = runs.iter().cloned().map(|r| analyse(r, options)).collect();
+            let runs = runs
+                .iter()
+                .cloned()
+                .map(|r| analyse(r, options, mix, &report_dir))
+                .collect();
             (*mix, runs)
         })
         .collect();
@@ -456,11 +482,7 @@ fn report(
                         .map(|a| format!("{a:.0}"))
                         .collect::<Vec<_>>()
                         .join(", "),
-                    if p.is_regular(3, ANGLE_TOLERANCE_DEG) {
-                        "PASS"
-                    } else {
-                        "FAIL"
-                    },
+                    if p.is_paper_pattern() { "PASS" } else { "FAIL" },
                 ),
                 Err(e) => (
                     format!("no analysis: {}", rep::one_line(e)),
@@ -477,6 +499,20 @@ fn report(
             );
         }
         s.push('\n');
+        let maps: Vec<String> = runs
+            .iter()
+            .filter_map(|r| r.crack_map.as_ref().ok())
+            .map(|f| format!("![crack map]({f})"))
+            .collect();
+        if !maps.is_empty() {
+            let _ = writeln!(
+                s,
+                "Crack maps of the last state, seed by seed (bottom layer; dots: cracked facets \
+                 by opening, grey where left out; rays: the cracks found; circles: the edge, \
+                 the loading zone and the bearing zones):\n\n{}\n",
+                maps.join(" ")
+            );
+        }
     }
     // Toughness.
     let _ = writeln!(

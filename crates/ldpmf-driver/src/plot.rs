@@ -1,6 +1,7 @@
 //! Plotting helpers shared by the commands and the benches: line charts of (x, y) series with
-//! labels (PNG or SVG) and scatter charts of point groups with optional straight lines (PNG),
-//! drawn with `plotters` in one shared frame (title, axes, legend).
+//! labels (PNG or SVG), scatter charts of point groups with optional straight lines (PNG) and
+//! plan views with equal scales (dots, circle outlines, labelled segments; PNG), drawn with
+//! `plotters` in one shared frame (title, axes, legend).
 //!
 //! Text (title, axis descriptions, tick labels, legend) needs a system font through
 //! plotters' `ttf` feature. When text cannot be rendered (no usable font on the machine),
@@ -72,6 +73,68 @@ pub struct ScatterChart {
     pub groups: Vec<PointGroup>,
 }
 
+/// Room for the legend right of a plan view's square, as a fraction of the square's side.
+pub const PLAN_LEGEND_ROOM: f64 = 0.6;
+
+/// A plan view (drawing with equal scales on both axes, e.g. the bottom face of a round panel):
+/// dot groups, outlines and labelled segments over a fixed square extent.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanChart {
+    /// Title above the plot.
+    pub title: String,
+    /// Description of the x axis (with its unit).
+    pub x_label: String,
+    /// Description of the y axis (with its unit).
+    pub y_label: String,
+    /// Centre (x, y) of the drawn square, data units.
+    pub centre: (f64, f64),
+    /// Half the side of the drawn square, data units (> 0).
+    pub half_width: f64,
+    /// Dot groups, one colour each, drawn first.
+    pub groups: Vec<DotGroup>,
+    /// Circles drawn as outlines, in black.
+    pub outlines: Vec<Outline>,
+    /// Segments drawn over the dots, one colour each after the groups' colours.
+    pub segments: Vec<LabelledSegment>,
+}
+
+/// Dots of one colour in a [`PlanChart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DotGroup {
+    /// Legend text.
+    pub label: String,
+    /// Points (x, y) in data units; non-finite ones are left out.
+    pub points: Vec<(f64, f64)>,
+    /// Dot radius, pixels.
+    pub radius_px: u32,
+    /// Colour (red, green, blue).
+    pub rgb: (u8, u8, u8),
+}
+
+/// A circle outline in a [`PlanChart`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outline {
+    /// Centre (x, y), data units.
+    pub centre: (f64, f64),
+    /// Radius, data units.
+    pub radius: f64,
+    /// Line width, pixels.
+    pub width_px: u32,
+}
+
+/// A straight segment with a legend entry in a [`PlanChart`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelledSegment {
+    /// Legend text.
+    pub label: String,
+    /// Start (x, y), data units.
+    pub from: (f64, f64),
+    /// End (x, y), data units.
+    pub to: (f64, f64),
+    /// Colour (red, green, blue).
+    pub rgb: (u8, u8, u8),
+}
+
 /// What was drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PlotOutcome {
@@ -125,6 +188,15 @@ trait Figure {
     fn texts(&self) -> Texts<'_>;
     /// Drawing range (x0, x1, y0, y1) in data units; `None` when there is no finite point.
     fn bounds(&self) -> Option<(f64, f64, f64, f64)>;
+    /// The drawing range for a plotting area of `px` pixels (width, height): `b` itself for
+    /// every figure but the plan view, which widens one axis so that both have the same scale.
+    fn fit(&self, b: (f64, f64, f64, f64), _px: (u32, u32)) -> (f64, f64, f64, f64) {
+        b
+    }
+    /// Where the legend goes in the plotting area.
+    fn legend_position(&self) -> SeriesLabelPosition {
+        SeriesLabelPosition::MiddleRight
+    }
     /// Draws the marks (and, with `text`, their legend entries) into `ctx` spanning `b`.
     fn paint<DB: DrawingBackend>(
         &self,
@@ -259,6 +331,94 @@ impl Figure for ScatterChart {
     }
 }
 
+impl Figure for PlanChart {
+    fn texts(&self) -> Texts<'_> {
+        Texts::of(&self.title, &self.x_label, &self.y_label)
+    }
+
+    /// The square, with [`PLAN_LEGEND_ROOM`] × its side added on the right for the legend;
+    /// `None` when it is degenerate or nothing is to be drawn.
+    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
+        let (cx, cy, h) = (self.centre.0, self.centre.1, self.half_width);
+        let something = self.groups.iter().any(|g| g.points.iter().any(finite))
+            || !self.outlines.is_empty()
+            || !self.segments.is_empty();
+        (cx.is_finite() && cy.is_finite() && h.is_finite() && h > 0.0 && something).then_some((
+            cx - h,
+            cx + h + 2.0 * h * PLAN_LEGEND_ROOM,
+            cy - h,
+            cy + h,
+        ))
+    }
+
+    /// Equal scales: the axis with more pixels per unit is widened (x to the right, y
+    /// about the centre).
+    fn fit(&self, b: (f64, f64, f64, f64), px: (u32, u32)) -> (f64, f64, f64, f64) {
+        let (w, h) = (f64::from(px.0.max(1)), f64::from(px.1.max(1)));
+        let (sx, sy) = ((b.1 - b.0) / w, (b.3 - b.2) / h); // units per pixel
+        if sx < sy {
+            (b.0, b.0 + sy * w, b.2, b.3)
+        } else {
+            let mid = 0.5 * (b.2 + b.3);
+            (b.0, b.1, mid - 0.5 * sx * h, mid + 0.5 * sx * h)
+        }
+    }
+
+    fn legend_position(&self) -> SeriesLabelPosition {
+        SeriesLabelPosition::UpperRight
+    }
+
+    fn paint<DB: DrawingBackend>(
+        &self,
+        ctx: &mut Ctx<'_, DB>,
+        _b: (f64, f64, f64, f64),
+        text: bool,
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        for g in &self.groups {
+            let c = RGBColor(g.rgb.0, g.rgb.1, g.rgb.2);
+            let r = g.radius_px;
+            let drawn = ctx
+                .draw_series(
+                    g.points
+                        .iter()
+                        .filter(|p| finite(p))
+                        .map(|p| Circle::new(*p, r, c.filled())),
+                )
+                .map_err(e)?;
+            if text {
+                drawn
+                    .label(g.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+            }
+        }
+        for o in &self.outlines {
+            const SIDES: usize = 180;
+            let ring = (0..=SIDES).map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / SIDES as f64;
+                (
+                    o.centre.0 + o.radius * t.cos(),
+                    o.centre.1 + o.radius * t.sin(),
+                )
+            });
+            ctx.draw_series(LineSeries::new(ring, BLACK.stroke_width(o.width_px)))
+                .map_err(e)?;
+        }
+        for s in &self.segments {
+            let c = RGBColor(s.rgb.0, s.rgb.1, s.rgb.2);
+            let drawn = ctx
+                .draw_series(LineSeries::new([s.from, s.to], c.stroke_width(3)))
+                .map_err(e)?;
+            if text {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The frame shared by every figure: white background, title and axis descriptions (with
 /// `text`; tick labels left out without it), the figure's marks, the legend.
 fn draw<DB: DrawingBackend, F: Figure>(
@@ -268,16 +428,27 @@ fn draw<DB: DrawingBackend, F: Figure>(
     text: bool,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let build = |b: (f64, f64, f64, f64)| {
+        let mut builder = ChartBuilder::on(root);
+        builder.margin(15);
+        if text {
+            builder
+                .caption(figure.texts().title, ("sans-serif", 22))
+                .x_label_area_size(45)
+                .y_label_area_size(65);
+        }
+        builder.build_cartesian_2d(b.0..b.1, b.2..b.3)
+    };
     root.fill(&WHITE).map_err(e)?;
-    let mut builder = ChartBuilder::on(root);
-    builder.margin(15);
-    if text {
-        builder
-            .caption(figure.texts().title, ("sans-serif", 22))
-            .x_label_area_size(45)
-            .y_label_area_size(65);
-    }
-    let mut ctx = builder.build_cartesian_2d(b.0..b.1, b.2..b.3).map_err(e)?;
+    let mut ctx = build(b).map_err(e)?;
+    let fitted = figure.fit(b, ctx.plotting_area().dim_in_pixel());
+    let b = if fitted == b {
+        b
+    } else {
+        root.fill(&WHITE).map_err(e)?;
+        ctx = build(fitted).map_err(e)?;
+        fitted
+    };
     let mut mesh = ctx.configure_mesh();
     if text {
         let t = figure.texts();
@@ -289,6 +460,7 @@ fn draw<DB: DrawingBackend, F: Figure>(
     figure.paint(&mut ctx, b, text)?;
     if text {
         ctx.configure_series_labels()
+            .position(figure.legend_position())
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
@@ -342,9 +514,72 @@ pub fn write_scatter_png(
     })
 }
 
+/// Writes the plan view `chart` as a PNG `height_px` pixels high and wide enough for the
+/// square and the legend room ([`PLAN_LEGEND_ROOM`]); the scales are equal.
+pub fn write_plan_png(
+    chart: &PlanChart,
+    path: &Path,
+    height_px: u32,
+) -> Result<PlotOutcome, PlotError> {
+    let width = (f64::from(height_px) * (1.0 + PLAN_LEGEND_ROOM)).round() as u32;
+    write_with(chart, path, || {
+        BitMapBackend::new(path, (width, height_px)).into_drawing_area()
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plan_chart_writes_png_and_rejects_a_degenerate_square() {
+        let dir = std::env::temp_dir().join(format!("ldpmf_plot_plan_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut chart = PlanChart {
+            title: "plan".into(),
+            x_label: "x [mm]".into(),
+            y_label: "y [mm]".into(),
+            centre: (0.0, 0.0),
+            half_width: 10.0,
+            groups: vec![DotGroup {
+                label: "dots".into(),
+                points: vec![(1.0, 2.0), (f64::NAN, 0.0)],
+                radius_px: 2,
+                rgb: (200, 0, 0),
+            }],
+            outlines: vec![Outline {
+                centre: (0.0, 0.0),
+                radius: 9.0,
+                width_px: 1,
+            }],
+            segments: vec![LabelledSegment {
+                label: "ray".into(),
+                from: (0.0, 0.0),
+                to: (9.0, 0.0),
+                rgb: (0, 0, 0),
+            }],
+        };
+        assert_eq!(chart.bounds(), Some((-10.0, 22.0, -10.0, 10.0)));
+        // Equal scales: the axis with more pixels per unit is widened to the other's scale
+        // (0.2 units per pixel: x to the right; 0.32: y about its middle).
+        assert_eq!(
+            chart.fit((-10.0, 22.0, -10.0, 10.0), (640, 100)),
+            (-10.0, 118.0, -10.0, 10.0)
+        );
+        assert_eq!(
+            chart.fit((-10.0, 22.0, -10.0, 10.0), (100, 200)),
+            (-10.0, 22.0, -32.0, 32.0)
+        );
+        let p = dir.join("plan.png");
+        write_plan_png(&chart, &p, 200).unwrap();
+        assert!(std::fs::metadata(&p).unwrap().len() > 0);
+        chart.half_width = 0.0;
+        assert!(matches!(
+            write_plan_png(&chart, &p, 200),
+            Err(PlotError::Empty { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn scatter_chart_writes_png_and_rejects_empty_groups() {

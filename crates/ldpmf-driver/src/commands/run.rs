@@ -13,6 +13,7 @@
 //! | `curve.png`, `curve.svg` | load (kN) against CMOD (beams) or central deflection (panels) |
 //! | `en14651.csv`, `en14651.md` | beams: f_L, f_R,1..4 (EN 14651 §9), fib MC2010 class |
 //! | `astm_c1550.csv`, `astm_c1550.md` | panels: energy to 5, 10, 20, 40 mm (ASTM C1550) |
+//! | `radial_cracks.csv`, `crack_map.png` | panels: the radial cracks of the last state (`postprocess::panel_cracks`) and a plan view of the cracked bottom layer |
 //! | `fibers_bands.csv` | beams with fibers: fibers bridging the crack per third of the ligament |
 //! | `fibers_bands_at.csv` | beams with fibers: the same at `outputs.fibers_at_mm` (default CMOD 0.8 mm, paper Fig. 6) |
 //! | `fpz.csv` | beams: fracture process zone at the chosen CMODs (paper §5, Table 7) |
@@ -46,7 +47,7 @@ use crate::explicit_system::{
     ExplicitSystemError, ExplicitSystemSolver, PartMass, constant_rate_history,
 };
 use crate::history::History;
-use crate::plot::{Chart, Series, write_png, write_svg};
+use crate::plot::{Chart, Series, write_plan_png, write_png, write_svg};
 use crate::postprocess::astm_c1550::{self, AstmC1550Result};
 use crate::postprocess::en14651::{self, En14651Result};
 use crate::postprocess::fiber_bands::{
@@ -57,6 +58,10 @@ use crate::postprocess::fpz::{
     FacetDissipation, FpzFacet, FpzOptions, FpzSummary, HeightBanding, LoadingRate, analyse,
 };
 use crate::postprocess::model_code::{self, VariationKnowledge};
+use crate::postprocess::panel_cracks::{
+    ANGLE_TOLERANCE_DEG, CrackFacet, CrackPattern, CrackPatternOptions, crack_map,
+    find_radial_cracks,
+};
 use crate::postprocess::{Axis, PointMm};
 use crate::quasi_static::{QuasiStaticError, QuasiStaticSolver, SolverStats, StepRecord};
 use crate::scenario::{
@@ -64,8 +69,10 @@ use crate::scenario::{
     TestSpec,
 };
 use crate::setup::{
-    BeamSystem, PanelSystem, SetupError, beam::beam_mesostructure_spec, build_beam, build_panel,
-    panel::panel_mesostructure_spec,
+    BeamSystem, PanelSystem, SetupError,
+    beam::beam_mesostructure_spec,
+    build_beam, build_panel,
+    panel::{PIVOT_ANGLES_DEG, panel_mesostructure_spec},
 };
 
 /// Arguments of `ldpmf run`.
@@ -299,6 +306,9 @@ pub struct RunReport {
     pub en14651: Option<En14651Result>,
     /// Panels: ASTM C1550.
     pub astm_c1550: Option<AstmC1550Result>,
+    /// Panels: the radial cracks of the last state (`postprocess::panel_cracks`, the rules of
+    /// `cargo xtask bench-panels`).
+    pub radial_cracks: Option<CrackPattern>,
     /// Beams with fibers: fibers bridging the crack at the last converged step.
     pub fiber_bands: Option<FiberBandCounts>,
     /// Beams with fibers: the fibers counted in `fiber_bands`, one row each
@@ -884,6 +894,26 @@ fn fpz_of(
     analyse(&facets, options)
 }
 
+/// The facets of the committed state for the panel crack finder: centroid and crack opening
+/// |w| (mm; the `crack_opening_nml_mm` of the VTU snapshots).
+fn crack_facets(sys: &StructuralSystem) -> Vec<CrackFacet> {
+    let model = &sys.model;
+    model
+        .committed_states()
+        .iter()
+        .enumerate()
+        .map(|(f, s)| {
+            let c = &model.facets.geometry[f].centroid;
+            CrackFacet {
+                centroid: PointMm::new(c.x, c.y, c.z),
+                opening_mm: s
+                    .crack_opening(&model.params, &model.facets.constants[f])
+                    .norm(),
+            }
+        })
+        .collect()
+}
+
 /// The fibers crossing the crack of a beam at the committed state (paper §4.2): opening |w| of
 /// the facet at the crossing, v_d of a fiber embedded L_f/2 on either side (paper: "2 v_d is
 /// the overall crack opening associated with a full debonded straight fiber, orthogonal to the
@@ -1251,6 +1281,10 @@ fn run_in_pool(
     } = outcome;
     // Last state snapshot (if not the one just written).
     let t0 = Instant::now();
+    let support_diameter_mm = match &built {
+        Built::Panel(p) => Some(p.support_diameter_mm),
+        Built::Beam(_) => None,
+    };
     let lip_checks = match &built {
         Built::Beam(b) => lip_notes(b),
         Built::Panel(_) => Vec::new(),
@@ -1267,6 +1301,28 @@ fn run_in_pool(
     }
     let mut notes = std::mem::take(&mut outs.notes);
     notes.extend(lip_checks);
+    let cracks = match (support_diameter_mm, &scenario.specimen) {
+        (Some(d), SpecimenShape::Cylinder(cyl)) if !outs.curve.rows.is_empty() => {
+            let o = CrackPatternOptions::for_round_panel(cyl, d, PIVOT_ANGLES_DEG);
+            let facets = crack_facets(sys);
+            match find_radial_cracks(&facets, &o) {
+                Ok(pattern) => {
+                    let last = sys.gauge_values()[control_gauge];
+                    let title = format!(
+                        "{}, seed {}: cracked bottom layer at {last:.3} mm",
+                        scenario.description, scenario.seed
+                    );
+                    let map = crack_map(&facets, &o, &pattern, 0.5 * cyl.diameter_mm, &title);
+                    Some((pattern, map))
+                }
+                Err(e) => {
+                    notes.push(format!("radial cracks: {e}"));
+                    None
+                }
+            }
+        }
+        _ => None,
+    };
     let (fiber_bands, crack_fibers) = match (&ligament, fiber_crossings(sys)) {
         (Some(lig), Some(crossings)) => match crack_fibers(&crossings, lig) {
             Ok((fibers, in_crack)) => (Some(counts_of(&fibers, crossings.len(), in_crack)), fibers),
@@ -1301,6 +1357,7 @@ fn run_in_pool(
         abscissa,
         en14651: None,
         astm_c1550: None,
+        radial_cracks: cracks.as_ref().map(|c| c.0.clone()),
         fiber_bands,
         crack_fibers,
         fiber_plane,
@@ -1385,6 +1442,17 @@ fn run_in_pool(
     if let Some(r) = &report.astm_c1550 {
         write_text(&out_dir.join("astm_c1550.csv"), &r.to_csv())?;
         write_text(&out_dir.join("astm_c1550.md"), &r.to_markdown())?;
+    }
+    if let Some((pattern, map)) = &cracks {
+        write_text(&out_dir.join("radial_cracks.csv"), &pattern.to_csv())?;
+        let p = out_dir.join("crack_map.png");
+        match write_plan_png(map, &p, 800) {
+            Ok(o) if !o.labels_drawn => report
+                .notes
+                .push("crack_map.png: no usable font, drawn without text".to_string()),
+            Ok(_) => {}
+            Err(e) => return Err(out_err(&p)(e.to_string())),
+        }
     }
     if !report.fiber_bands_at.is_empty() {
         write_text(
@@ -2020,6 +2088,26 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
     }
     if let Some(a) = &r.astm_c1550 {
         let _ = writeln!(s, "## ASTM C1550\n\n{}\n", a.to_markdown());
+    }
+    if let Some(c) = &r.radial_cracks {
+        let angles = |v: Vec<f64>| {
+            v.iter()
+                .map(|a| format!("{a:.0}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "## Radial cracks (last state; `crack_map.png`)\n\n| cracks | angles ° | angles \
+             between ° | 3 at 120 ± {ANGLE_TOLERANCE_DEG}° | cracked / bottom-layer facets |\n|---|---|---|---|---|\n\
+             | {} | {} | {} | {} | {} / {} |\n",
+            c.cracks.len(),
+            angles(c.cracks.iter().map(|k| k.angle_deg).collect()),
+            angles(c.angles_between_deg.clone()),
+            if c.is_paper_pattern() { "yes" } else { "no" },
+            c.cracked_facets,
+            c.layer_facets
+        );
     }
     for row in &r.fiber_bands_at {
         let _ = writeln!(

@@ -22,8 +22,11 @@
 //!
 //! Units: mm, N, degrees; angles measured from the x axis, counter-clockwise, in [0, 360).
 
+use ldpmf_geometry::specimen::Cylinder;
+
 use super::PointMm;
 use super::curve::{self, CurveError, CurveNames};
+use crate::plot::{DotGroup, LabelledSegment, Outline, PlanChart};
 
 /// A facet of the panel for the crack-pattern analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,6 +121,67 @@ impl CrackPatternOptions {
     }
 }
 
+impl CrackPatternOptions {
+    /// [`CrackPatternOptions::for_panel`] of the round panel `panel` (bottom face centred at
+    /// its `center_mm`) with the bearing zones of supports on a circle of
+    /// `support_circle_diameter_mm` at `pivot_angles_deg` left out
+    /// ([`CrackPatternOptions::with_supports`]): the rules of `ldpmf run` and
+    /// `cargo xtask bench-panels`.
+    pub fn for_round_panel(
+        panel: &Cylinder,
+        support_circle_diameter_mm: f64,
+        pivot_angles_deg: [f64; 3],
+    ) -> Self {
+        let [x, y, z] = panel.center_mm;
+        Self::for_panel(x, y, z, panel.diameter_mm, panel.height_mm)
+            .with_supports(support_circle_diameter_mm, pivot_angles_deg)
+    }
+
+    /// Where facet centroid `c` lies for the finder (module doc): outside the bottom layer,
+    /// in the bottom layer but left out (loading zone, beyond the edge, bearing zones), or
+    /// analysed.
+    pub fn zone(&self, c: &PointMm) -> FacetZone {
+        let dz = c.z - self.bottom_z_mm;
+        if !(-1e-9..self.layer_depth_mm).contains(&dz) {
+            return FacetZone::AboveLayer;
+        }
+        let r = (c.x - self.centre_x_mm).hypot(c.y - self.centre_y_mm);
+        let near_support = self.support_exclusion_mm > 0.0
+            && self
+                .supports_xy_mm
+                .iter()
+                .any(|s| (c.x - s[0]).hypot(c.y - s[1]) < self.support_exclusion_mm);
+        if r < self.inner_radius_mm || r > self.outer_radius_mm || near_support {
+            FacetZone::LeftOut
+        } else {
+            FacetZone::Analysed
+        }
+    }
+
+    /// Polar angle of `c` around the panel axis, degrees in [0, 360).
+    pub fn polar_angle_deg(&self, c: &PointMm) -> f64 {
+        (c.y - self.centre_y_mm)
+            .atan2(c.x - self.centre_x_mm)
+            .to_degrees()
+            .rem_euclid(360.0)
+    }
+}
+
+/// Where a facet lies for the crack finder ([`CrackPatternOptions::zone`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FacetZone {
+    /// Above the bottom layer.
+    AboveLayer,
+    /// In the bottom layer, but in the loading zone, beyond the outer radius or in a bearing
+    /// zone.
+    LeftOut,
+    /// Counted by the finder.
+    Analysed,
+}
+
+/// Tolerance of "three radial cracks at about 120°" (paper §6; issue #7: 120 ± 20°).
+pub const ANGLE_TOLERANCE_DEG: f64 = 20.0;
+
 /// Default crack-opening threshold of a cracked facet, mm.
 pub const DEFAULT_MIN_OPENING_MM: f64 = 0.05;
 
@@ -147,6 +211,12 @@ pub struct CrackPattern {
 }
 
 impl CrackPattern {
+    /// The paper's pattern: three cracks, every angle between neighbours within
+    /// [`ANGLE_TOLERANCE_DEG`] of 120°.
+    pub fn is_paper_pattern(&self) -> bool {
+        self.is_regular(3, ANGLE_TOLERANCE_DEG)
+    }
+
     /// Whether there are `n` cracks and every angle between neighbours is within
     /// `tolerance_deg` of 360/n.
     pub fn is_regular(&self, n: usize, tolerance_deg: f64) -> bool {
@@ -310,27 +380,14 @@ pub fn find_radial_cracks(
                 value: f.opening_mm,
             });
         }
-        let dz = f.centroid.z - o.bottom_z_mm;
-        if !(-1e-9..o.layer_depth_mm).contains(&dz) {
-            continue;
-        }
-        let (dx, dy) = (f.centroid.x - o.centre_x_mm, f.centroid.y - o.centre_y_mm);
-        let r = dx.hypot(dy);
-        if r < o.inner_radius_mm || r > o.outer_radius_mm {
-            continue;
-        }
-        let near_support = o.support_exclusion_mm > 0.0
-            && o.supports_xy_mm
-                .iter()
-                .any(|s| (f.centroid.x - s[0]).hypot(f.centroid.y - s[1]) < o.support_exclusion_mm);
-        if near_support {
+        if o.zone(&f.centroid) != FacetZone::Analysed {
             continue;
         }
         layer_facets += 1;
         if f.opening_mm <= o.min_opening_mm {
             continue;
         }
-        let angle = dy.atan2(dx).to_degrees().rem_euclid(360.0);
+        let angle = o.polar_angle_deg(&f.centroid);
         let b = ((angle / bin_width) as usize).min(bins - 1);
         histogram[b] += 1.0;
         cracked.push((angle, f.opening_mm));
@@ -409,6 +466,141 @@ pub fn find_radial_cracks(
         layer_facets,
         cracked_facets: cracked.len(),
     })
+}
+
+/// Colours of the crack rays of [`crack_map`], in the order of the cracks.
+const CRACK_COLOURS: [(u8, u8, u8); 6] = [
+    (31, 119, 180),
+    (44, 160, 44),
+    (148, 103, 189),
+    (23, 190, 207),
+    (140, 86, 75),
+    (227, 119, 194),
+];
+
+/// Openings (mm) that separate the colours of the crack map ([`crack_map`]).
+pub const CRACK_MAP_OPENINGS_MM: [f64; 2] = [0.2, 1.0];
+
+/// The crack map of a panel: a plan view of its bottom layer (facets of [`FacetZone`]s other
+/// than `AboveLayer`) with the cracked facets (|w| > `min_opening_mm`) as dots, coloured by
+/// opening (up to 0.2 mm, up to 1 mm, beyond: [`CRACK_MAP_OPENINGS_MM`]) where the finder
+/// counts them and grey where it leaves them out; the panel edge, the loading zone and the
+/// bearing zones as outlines; each crack of `pattern` as a ray from the axis to the edge,
+/// labelled with its angle. `title` goes above the plot.
+pub fn crack_map(
+    facets: &[CrackFacet],
+    o: &CrackPatternOptions,
+    pattern: &CrackPattern,
+    panel_radius_mm: f64,
+    title: &str,
+) -> PlanChart {
+    let [lo, hi] = CRACK_MAP_OPENINGS_MM;
+    let mut dots: [Vec<(f64, f64)>; 4] = Default::default();
+    for f in facets {
+        if f.opening_mm <= o.min_opening_mm || !f.opening_mm.is_finite() {
+            continue;
+        }
+        let group = match o.zone(&f.centroid) {
+            FacetZone::AboveLayer => continue,
+            FacetZone::LeftOut => 3,
+            FacetZone::Analysed if f.opening_mm <= lo => 0,
+            FacetZone::Analysed if f.opening_mm <= hi => 1,
+            FacetZone::Analysed => 2,
+        };
+        dots[group].push((f.centroid.x, f.centroid.y));
+    }
+    let w0 = o.min_opening_mm;
+    let labels = [
+        format!("{w0} < |w| ≤ {lo} mm ({})", dots[0].len()),
+        format!("{lo} < |w| ≤ {hi} mm ({})", dots[1].len()),
+        format!("|w| > {hi} mm ({})", dots[2].len()),
+        format!("left out: load and pivot zones ({})", dots[3].len()),
+    ];
+    let colours = [(250, 170, 60), (220, 60, 30), (120, 0, 60), (170, 170, 170)];
+    let groups = dots
+        .into_iter()
+        .zip(labels)
+        .zip(colours)
+        .map(|((points, label), rgb)| DotGroup {
+            label,
+            points,
+            radius_px: 2,
+            rgb,
+        })
+        .collect();
+    let centre = (o.centre_x_mm, o.centre_y_mm);
+    let mut outlines = vec![
+        Outline {
+            centre,
+            radius: panel_radius_mm,
+            width_px: 2,
+        },
+        Outline {
+            centre,
+            radius: o.inner_radius_mm,
+            width_px: 1,
+        },
+    ];
+    if o.support_exclusion_mm > 0.0 {
+        outlines.extend(o.supports_xy_mm.iter().map(|s| Outline {
+            centre: (s[0], s[1]),
+            radius: o.support_exclusion_mm,
+            width_px: 1,
+        }));
+    }
+    let segments = pattern
+        .cracks
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let t = c.angle_deg.to_radians();
+            LabelledSegment {
+                label: format!(
+                    "crack {}: {:.0}° ({} facets, |w| up to {:.2} mm)",
+                    k + 1,
+                    c.angle_deg,
+                    c.facets,
+                    c.max_opening_mm
+                ),
+                from: centre,
+                to: (
+                    centre.0 + panel_radius_mm * t.cos(),
+                    centre.1 + panel_radius_mm * t.sin(),
+                ),
+                rgb: CRACK_COLOURS[k % CRACK_COLOURS.len()],
+            }
+        })
+        .collect();
+    PlanChart {
+        title: title.to_string(),
+        x_label: "x [mm]".into(),
+        y_label: "y [mm]".into(),
+        centre,
+        half_width: 1.08 * panel_radius_mm,
+        groups,
+        outlines,
+        segments,
+    }
+}
+
+impl CrackPattern {
+    /// `radial_cracks.csv`: one row per crack (angle, facets, largest opening) and the angle
+    /// to the next crack counter-clockwise.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("crack,angle_deg,facets,max_opening_mm,angle_to_next_deg\n");
+        for (k, c) in self.cracks.iter().enumerate() {
+            let next = self.angles_between_deg.get(k).copied().unwrap_or(f64::NAN);
+            s.push_str(&format!(
+                "{},{:.3},{},{:.6},{:.3}\n",
+                k + 1,
+                c.angle_deg,
+                c.facets,
+                c.max_opening_mm,
+                next
+            ));
+        }
+        s
+    }
 }
 
 /// One load drop of a curve.
@@ -737,6 +929,60 @@ mod tests {
         };
         let e = find_radial_cracks(&f, &bad).unwrap_err().to_string();
         assert!(e.contains("support_exclusion_mm"), "{e}");
+    }
+
+    #[test]
+    fn crack_map_sorts_the_cracked_facets_by_zone_and_opening() {
+        // The round panel 600 x 60 centred at (300, 300, 0), pivots on a 550 mm circle.
+        let panel = Cylinder {
+            center_mm: [300.0, 300.0, 0.0],
+            diameter_mm: 2.0 * R,
+            height_mm: 60.0,
+        };
+        let o = CrackPatternOptions::for_round_panel(&panel, 550.0, [90.0, 210.0, 330.0]);
+        assert_eq!(o, options().with_supports(550.0, [90.0, 210.0, 330.0]));
+        let at = |r: f64, deg: f64, z: f64| {
+            let t = f64::to_radians(deg);
+            PointMm::new(300.0 + r * t.cos(), 300.0 + r * t.sin(), z)
+        };
+        assert_eq!(o.zone(&at(150.0, 30.0, 20.0)), FacetZone::AboveLayer);
+        assert_eq!(o.zone(&at(20.0, 30.0, 5.0)), FacetZone::LeftOut); // loading zone
+        assert_eq!(o.zone(&at(275.0, 90.0, 5.0)), FacetZone::LeftOut); // pivot at 90°
+        assert_eq!(o.zone(&at(310.0, 30.0, 5.0)), FacetZone::LeftOut); // beyond the edge
+        assert_eq!(o.zone(&at(150.0, 30.0, 5.0)), FacetZone::Analysed);
+        assert!((o.polar_angle_deg(&at(150.0, 330.0, 5.0)) - 330.0).abs() < 1e-9);
+        let facet = |c, w| CrackFacet {
+            centroid: c,
+            opening_mm: w,
+        };
+        let facets = [
+            facet(at(150.0, 30.0, 5.0), 0.1),   // small opening
+            facet(at(160.0, 31.0, 5.0), 0.5),   // medium
+            facet(at(170.0, 29.0, 5.0), 2.0),   // large
+            facet(at(180.0, 150.0, 5.0), 0.04), // below the threshold: not drawn
+            facet(at(150.0, 30.0, 30.0), 3.0),  // above the layer: not drawn
+            facet(at(10.0, 200.0, 5.0), 0.3),   // loading zone: grey
+        ];
+        let pattern = find_radial_cracks(&facets, &o).unwrap();
+        assert_eq!(pattern.cracks.len(), 1);
+        assert_eq!(pattern.layer_facets, 4);
+        let map = crack_map(&facets, &o, &pattern, R, "panel");
+        let sizes: Vec<usize> = map.groups.iter().map(|g| g.points.len()).collect();
+        assert_eq!(sizes, [1, 1, 1, 1]);
+        assert_eq!(map.outlines.len(), 5); // edge, loading zone, three pivots
+        assert_eq!(map.segments.len(), 1);
+        let end = map.segments[0].to;
+        let t = pattern.cracks[0].angle_deg.to_radians();
+        assert!((end.0 - (300.0 + R * t.cos())).abs() < 1e-9);
+        assert!((end.1 - (300.0 + R * t.sin())).abs() < 1e-9);
+        assert!(
+            map.segments[0].label.contains("30°"),
+            "{}",
+            map.segments[0].label
+        );
+        let csv = pattern.to_csv();
+        assert_eq!(csv.lines().count(), 2, "{csv}");
+        assert!(csv.lines().nth(1).unwrap().ends_with(",360.000"), "{csv}");
     }
 
     #[test]
