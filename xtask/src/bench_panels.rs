@@ -382,7 +382,7 @@ fn report(
         s,
         "# Round panels: the paper's campaign (Jin et al. 2016, §6; ASTM C1550)\n\n\
          Written by `cargo xtask bench-panels{}` (docs/design/bench-paper.md). {} seeds per \
-         panel, {} thread(s) per run, machine load average {} at the start; runs under `{}`.\n\n\
+         panel, {} thread(s) per run, machine load average {} at the start (of this report; with `--replot` the runs are older); runs under `{}`.\n\n\
          Crack pattern: facets of the last state (last VTU snapshot) in the bottom quarter of \
          the thickness, between 15 % of the radius and the edge and farther than 15 % of the \
          radius from each pivot centre (bearing zones), with |w| > {} mm; polar-angle \
