@@ -305,19 +305,7 @@ impl Figure for ScatterChart {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         for (i, g) in self.groups.iter().enumerate() {
             let c = COLORS[i % COLORS.len()];
-            let drawn = ctx
-                .draw_series(
-                    g.points
-                        .iter()
-                        .filter(|p| finite(p))
-                        .map(|p| Circle::new(*p, 5, c.filled())),
-                )
-                .map_err(e)?;
-            if text {
-                drawn
-                    .label(g.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
-            }
+            draw_dots(ctx, &g.points, 5, c, text.then_some(g.label.as_str()))?;
             if let Some(l) = &g.line {
                 let ends = [
                     (b.0, l.slope * b.0 + l.intercept),
@@ -377,20 +365,13 @@ impl Figure for PlanChart {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         for g in &self.groups {
             let c = RGBColor(g.rgb.0, g.rgb.1, g.rgb.2);
-            let r = g.radius_px;
-            let drawn = ctx
-                .draw_series(
-                    g.points
-                        .iter()
-                        .filter(|p| finite(p))
-                        .map(|p| Circle::new(*p, r, c.filled())),
-                )
-                .map_err(e)?;
-            if text {
-                drawn
-                    .label(g.label.as_str())
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
-            }
+            draw_dots(
+                ctx,
+                &g.points,
+                g.radius_px,
+                c,
+                text.then_some(g.label.as_str()),
+            )?;
         }
         for o in &self.outlines {
             const SIDES: usize = 180;
@@ -417,6 +398,32 @@ impl Figure for PlanChart {
         }
         Ok(())
     }
+}
+
+/// Filled circles of `radius_px` at the finite `points`, with a legend entry when `label` is
+/// given (the scatter chart's and the plan view's dots).
+fn draw_dots<DB: DrawingBackend>(
+    ctx: &mut Ctx<'_, DB>,
+    points: &[(f64, f64)],
+    radius_px: u32,
+    c: RGBColor,
+    label: Option<&str>,
+) -> Result<(), String> {
+    let drawn = ctx
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| finite(p))
+                .map(|p| Circle::new(*p, radius_px, c.filled())),
+        )
+        .map_err(|e| e.to_string())?;
+    if let Some(l) = label {
+        let r = radius_px.clamp(3, 5);
+        drawn
+            .label(l)
+            .legend(move |(x, y)| Circle::new((x + 10, y), r, c.filled()));
+    }
+    Ok(())
 }
 
 /// The frame shared by every figure: white background, title and axis descriptions (with
