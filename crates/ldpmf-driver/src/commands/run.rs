@@ -1312,7 +1312,7 @@ fn run_in_pool(
                         "{}, seed {}: cracked bottom layer at {last:.3} mm",
                         scenario.description, scenario.seed
                     );
-                    let map = crack_map(&facets, &o, &pattern, 0.5 * cyl.diameter_mm, &title);
+                    let map = crack_map(&facets, &o, &pattern, o.outer_radius_mm, &title);
                     Some((pattern, map))
                 }
                 Err(e) => {
