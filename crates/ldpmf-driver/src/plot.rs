@@ -265,18 +265,10 @@ impl Figure for Chart {
         _b: (f64, f64, f64, f64),
         text: bool,
     ) -> Result<(), String> {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         for (i, s) in self.series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             let pts = s.points.iter().copied().filter(finite);
-            let drawn = ctx
-                .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                .map_err(e)?;
-            if text {
-                drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            }
+            draw_line(ctx, pts, 2, color, text.then_some(s.label.as_str()))?;
         }
         Ok(())
     }
@@ -387,17 +379,30 @@ impl Figure for PlanChart {
         }
         for s in &self.segments {
             let c = RGBColor(s.rgb.0, s.rgb.1, s.rgb.2);
-            let drawn = ctx
-                .draw_series(LineSeries::new([s.from, s.to], c.stroke_width(3)))
-                .map_err(e)?;
-            if text {
-                drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
-            }
+            draw_line(ctx, [s.from, s.to], 3, c, text.then_some(s.label.as_str()))?;
         }
         Ok(())
     }
+}
+
+/// A polyline through `points` of `width_px`, with a legend entry when `label` is given (the
+/// line chart's curves and the plan view's segments).
+fn draw_line<DB: DrawingBackend>(
+    ctx: &mut Ctx<'_, DB>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    width_px: u32,
+    c: RGBColor,
+    label: Option<&str>,
+) -> Result<(), String> {
+    let drawn = ctx
+        .draw_series(LineSeries::new(points, c.stroke_width(width_px)))
+        .map_err(|e| e.to_string())?;
+    if let Some(l) = label {
+        drawn.label(l).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(width_px))
+        });
+    }
+    Ok(())
 }
 
 /// Filled circles of `radius_px` at the finite `points`, with a legend entry when `label` is
