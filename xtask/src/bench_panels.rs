@@ -504,6 +504,16 @@ fn report(
             .filter_map(|r| r.crack_map.as_ref().ok())
             .map(|f| format!("![crack map]({f})"))
             .collect();
+        for r in runs {
+            if let (Ok(_), Err(e)) = (&r.cracks, &r.crack_map) {
+                let _ = writeln!(
+                    s,
+                    "- crack map of seed {} not drawn: {}\n",
+                    r.run.meta.seed,
+                    rep::one_line(e)
+                );
+            }
+        }
         if !maps.is_empty() {
             let _ = writeln!(
                 s,
