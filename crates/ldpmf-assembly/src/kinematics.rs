@@ -172,6 +172,68 @@ pub struct FacetGeometry {
     pub area: f64,
 }
 
+/// What the facet sweep needs of a facet's geometry, in the form it uses (136 bytes against
+/// [`FacetGeometry`]'s 160): the arms r_I = x_C − x_I and r_J = x_C − x_J, the frame, 1/ℓ and
+/// A. [`facet_strain`] and [`nodal_loads`] go through it, so both forms give the same bits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FacetKinematics {
+    /// x_C − x_I, mm.
+    pub r_i: Vector3<f64>,
+    /// x_C − x_J, mm.
+    pub r_j: Vector3<f64>,
+    /// Local frame (n from I to J).
+    pub frame: FacetFrame,
+    /// 1/ℓ, 1/mm.
+    pub inv_length: f64,
+    /// Projected area A, mm².
+    pub area: f64,
+}
+
+impl From<&FacetGeometry> for FacetKinematics {
+    #[inline]
+    fn from(g: &FacetGeometry) -> Self {
+        Self {
+            r_i: g.centroid - g.x_i,
+            r_j: g.centroid - g.x_j,
+            frame: g.frame,
+            inv_length: 1.0 / g.length,
+            area: g.area,
+        }
+    }
+}
+
+impl FacetKinematics {
+    /// Facet strains from the DOFs of its two nodes (formulation.md §2): ε = (n, m, l)ᵀ [[u_C]]
+    /// / ℓ with [[u_C]] = u_J + θ_J × r_J − u_I − θ_I × r_I.
+    #[inline]
+    pub fn strain(&self, q_i: &NodeDofs, q_j: &NodeDofs) -> FacetStrain {
+        let jump = (q_j.u + q_j.theta.cross(&self.r_j)) - (q_i.u + q_i.theta.cross(&self.r_i));
+        let (n, m, l) = self.frame.project(&jump);
+        FacetStrain {
+            n: n * self.inv_length,
+            m: m * self.inv_length,
+            l: l * self.inv_length,
+        }
+    }
+
+    /// The facet's loads on its nodes for the stresses `stress`, MPa (formulation.md §2): node J
+    /// gets A t and r_J × A t, node I −A t and −r_I × A t.
+    #[inline]
+    pub fn nodal_loads(&self, stress: &FacetStress) -> FacetNodalLoads {
+        let f = traction(&self.frame, stress) * self.area;
+        FacetNodalLoads {
+            node_i: NodeLoad {
+                force: -f,
+                moment: -self.r_i.cross(&f),
+            },
+            node_j: NodeLoad {
+                force: f,
+                moment: self.r_j.cross(&f),
+            },
+        }
+    }
+}
+
 /// The 3×6 matrix A(x_K, x) of the rigid-body field, A q_K = u_K + θ_K × (x − x_K)
 /// (formulation.md §2).
 pub type AMatrix = SMatrix<f64, 3, 6>;
@@ -229,8 +291,7 @@ pub fn strain_from_jump(frame: &FacetFrame, length: f64, jump: &Vector3<f64>) ->
 /// Facet strains from the DOFs of its two nodes (formulation.md §2).
 #[inline]
 pub fn facet_strain(geometry: &FacetGeometry, q_i: &NodeDofs, q_j: &NodeDofs) -> FacetStrain {
-    let jump = displacement_jump(&geometry.x_i, q_i, &geometry.x_j, q_j, &geometry.centroid);
-    strain_from_jump(&geometry.frame, geometry.length, &jump)
+    FacetKinematics::from(geometry).strain(q_i, q_j)
 }
 
 /// Traction vector t = σ_N n + σ_M m + σ_L l in global axes, MPa (formulation.md §2).
@@ -254,18 +315,7 @@ pub struct FacetNodalLoads {
 /// (formulation.md §2; `geometry.area` is the projected area, as in the VUEL).
 #[inline]
 pub fn nodal_loads(geometry: &FacetGeometry, stress: &FacetStress) -> FacetNodalLoads {
-    let f = traction(&geometry.frame, stress) * geometry.area;
-    let c = geometry.centroid;
-    FacetNodalLoads {
-        node_i: NodeLoad {
-            force: -f,
-            moment: -(c - geometry.x_i).cross(&f),
-        },
-        node_j: NodeLoad {
-            force: f,
-            moment: (c - geometry.x_j).cross(&f),
-        },
-    }
+    FacetKinematics::from(geometry).nodal_loads(stress)
 }
 
 /// The strain–displacement matrix of a facet, ε = B_I q_I + B_J q_J (formulation.md §2):

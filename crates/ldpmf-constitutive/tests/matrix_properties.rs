@@ -102,7 +102,7 @@ fn tensile_boundary(p: &MatrixParams, l: f64, s: &FacetState) -> f64 {
     let h_s = p.r_s * p.e0;
     let h0 =
         h_s / p.alpha + (h_t - h_s / p.alpha) * (2.0 * omega / std::f64::consts::PI).powf(p.n_t);
-    let chi_max = (s.eps_n_max.powi(2) + p.alpha * s.eps_t_max.powi(2)).sqrt();
+    let chi_max = (s.eps_n_max.powi(2) + p.alpha * s.eps_t_max_sq).sqrt();
     s0 * (-h0 * (chi_max - s0 / p.e0).max(0.0) / s0).exp()
 }
 
@@ -156,7 +156,7 @@ proptest! {
             prop_assert!(up.dissipation.is_finite() && s.dissipated.is_finite());
             n_max = n_max.max(s.strain.n);
             t_max = t_max.max(s.strain.tangential());
-            prop_assert!(close(s.eps_n_max, n_max, 1e-12) && close(s.eps_t_max, t_max, 1e-12));
+            prop_assert!(close(s.eps_n_max, n_max, 1e-12) && close(s.eps_t_max(), t_max, 1e-12));
             let e = s.strain;
             if e.n > EPS_N_ZERO {
                 let sigma = s.stress.effective(p.alpha);
@@ -222,7 +222,7 @@ proptest! {
         prop_assert!((up.state.stress.n - s.stress.n).abs() <= 1e-12 * scale, "{:?} vs {:?}", up.state.stress, s.stress);
         prop_assert!((up.state.stress.m - s.stress.m).abs() <= 1e-12 * scale);
         prop_assert!((up.state.stress.l - s.stress.l).abs() <= 1e-12 * scale);
-        prop_assert_eq!((up.state.eps_n_max, up.state.eps_t_max), (s.eps_n_max, s.eps_t_max));
+        prop_assert_eq!((up.state.eps_n_max, up.state.eps_t_max_sq), (s.eps_n_max, s.eps_t_max_sq));
         prop_assert!(up.dissipation.abs() <= 1e-12 * (s.elastic_energy(&p) + s.dissipated.abs()) + 1e-176);
     }
 

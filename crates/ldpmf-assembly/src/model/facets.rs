@@ -13,7 +13,7 @@ use ldpmf_constitutive::matrix::{FacetConstants, FacetState, MatrixParams};
 use ldpmf_geometry::tessellation::Facet;
 use nalgebra::Point3;
 
-use crate::kinematics::{FacetFrame, FacetGeometry};
+use crate::kinematics::{FacetFrame, FacetGeometry, FacetKinematics};
 
 use super::ModelError;
 
@@ -39,6 +39,9 @@ pub struct FacetArrays {
     /// Reference geometry: node positions, centroid, frame, length ℓ (mm), projected area A
     /// (mm²) (formulation.md §1.5).
     pub geometry: Vec<FacetGeometry>,
+    /// The same geometry in the sweep's form (arms, frame, 1/ℓ, A), built from `geometry` by
+    /// [`FacetArrays::from_tessellation`]: edit neither afterwards.
+    pub kinematics: Vec<FacetKinematics>,
     /// Facet volume A ℓ, mm³: the weight of the facet's strain energy and dissipation
     /// (formulation.md §2, internal work).
     pub volume: Vec<f64>,
@@ -88,6 +91,7 @@ impl FacetArrays {
             node_j: Vec::with_capacity(n),
             corners: Vec::with_capacity(n),
             geometry: Vec::with_capacity(n),
+            kinematics: Vec::with_capacity(n),
             volume: Vec::with_capacity(n),
             constants: Vec::with_capacity(n),
         };
@@ -139,6 +143,8 @@ impl FacetArrays {
                 length: f.length,
                 area: f.projected_area,
             });
+            out.kinematics
+                .push(FacetKinematics::from(&out.geometry[out.geometry.len() - 1]));
             out.volume.push(f.projected_area * f.length);
             out.constants.push(FacetConstants::new(params, f.length));
         }

@@ -23,7 +23,7 @@
 //! crossings is parallel, allocation-free and costs nothing for facets without fibers.)
 
 use ldpmf_constitutive::matrix::{
-    FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, update,
+    FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, elastic_line_update, update,
 };
 use rayon::prelude::*;
 
@@ -50,16 +50,31 @@ pub fn facet_response(
     eps_v: f64,
 ) -> (FacetUpdate, FacetNodalLoads) {
     let eps = facet_strain(geometry, q_i, q_j);
+    let up = elastic_line_update(params, constants, committed, eps)
+        .unwrap_or_else(|| branches_response(params, constants, committed, eps, eps_v));
+    let loads = nodal_loads(geometry, &up.state.stress);
+    (up, loads)
+}
+
+/// The law for a facet whose [`elastic_line_update`] gave `None`: [`update`] with the increment
+/// to the total strain `eps`, which is then stored exactly as the kinematics gives it (no drift
+/// of old + Δ).
+#[inline(never)]
+fn branches_response(
+    params: &MatrixParams,
+    constants: &FacetConstants,
+    committed: &FacetState,
+    eps: FacetStrain,
+    eps_v: f64,
+) -> FacetUpdate {
     let d = FacetStrain::new(
         eps.n - committed.strain.n,
         eps.m - committed.strain.m,
         eps.l - committed.strain.l,
     );
     let mut up = update(params, constants, committed, d, eps_v);
-    // Store the total strain exactly as the kinematics gives it (no drift of old + Δ).
     up.state.strain = eps;
-    let loads = nodal_loads(geometry, &up.state.stress);
-    (up, loads)
+    up
 }
 
 impl Model {
@@ -109,24 +124,43 @@ impl Model {
             .for_each(|(t, (trial, diss, loads, e))| {
                 let q: [&NodeDofs; 4] = tet_nodes[t].map(|n| &u[n as usize]);
                 *e = tets[t].volumetric_strain(&q.map(|d| d.u));
-                let mut acc = [NodeLoad::ZERO; 4];
                 let first = FACETS_PER_TET * t;
+                // Three passes over the 12 facets, each without the others' code: strains and
+                // the law's elastic-line short cut (most facets); the law's branches for the
+                // rest; the loads. The same result as `facet_response` per facet (test
+                // `sweep_equals_the_sum_of_the_facet_responses`), about a third faster than
+                // one pass with the branches inline (docs/performance.md).
+                let mut inelastic = 0u32;
+                let mut strains = [FacetStrain::ZERO; FACETS_PER_TET];
                 for (k, (trial, diss)) in trial.iter_mut().zip(diss.iter_mut()).enumerate() {
                     let f = first + k;
-                    let corners = fa.corners[f];
-                    let [ci, cj] = corners.map(usize::from);
-                    let (up, l) = facet_response(
-                        params,
-                        &fa.geometry[f],
-                        &fa.constants[f],
-                        &committed[f],
-                        q[ci],
-                        q[cj],
-                        *e,
-                    );
-                    *trial = up.state;
-                    *diss = up.dissipation;
-                    add_facet_loads(&mut acc, corners, &l);
+                    let [ci, cj] = fa.corners[f].map(usize::from);
+                    let eps = fa.kinematics[f].strain(q[ci], q[cj]);
+                    match elastic_line_update(params, &fa.constants[f], &committed[f], eps) {
+                        Some(up) => {
+                            *trial = up.state;
+                            *diss = 0.0;
+                        }
+                        None => {
+                            inelastic |= 1 << k;
+                            strains[k] = eps;
+                        }
+                    }
+                }
+                while inelastic != 0 {
+                    let k = inelastic.trailing_zeros() as usize;
+                    inelastic &= inelastic - 1;
+                    let f = first + k;
+                    let up =
+                        branches_response(params, &fa.constants[f], &committed[f], strains[k], *e);
+                    trial[k] = up.state;
+                    diss[k] = up.dissipation;
+                }
+                let mut acc = [NodeLoad::ZERO; 4];
+                for (k, trial) in trial.iter().enumerate() {
+                    let f = first + k;
+                    let l = fa.kinematics[f].nodal_loads(&trial.stress);
+                    add_facet_loads(&mut acc, fa.corners[f], &l);
                 }
                 *loads = acc;
             });

@@ -11,7 +11,7 @@ use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use nalgebra::{Matrix6, Vector3};
 use rayon::prelude::*;
 
-use crate::kinematics::{NodeDofs, NodeLoad, facet_strain, nodal_loads};
+use crate::kinematics::{NodeDofs, NodeLoad};
 use crate::model::TetNodalLoads;
 use crate::model::facets::{FACETS_PER_TET, TET_CHUNK};
 use crate::model::incidence::add_facet_loads;
@@ -116,10 +116,10 @@ impl StiffnessOperator {
                 let q = model.tet_nodes[t].map(node);
                 let mut acc = [NodeLoad::ZERO; 4];
                 for f in FACETS_PER_TET * t..FACETS_PER_TET * (t + 1) {
-                    let g = &fa.geometry[f];
+                    let k = &fa.kinematics[f];
                     let [ci, cj] = fa.corners[f].map(usize::from);
-                    let e = facet_strain(g, &q[ci], &q[cj]);
-                    add_facet_loads(&mut acc, fa.corners[f], &nodal_loads(g, &stress_of(f, &e)));
+                    let e = k.strain(&q[ci], &q[cj]);
+                    add_facet_loads(&mut acc, fa.corners[f], &k.nodal_loads(&stress_of(f, &e)));
                 }
                 *out = acc;
             });

@@ -6,7 +6,7 @@
 //! give it to O(h) with h = 1e-6 σ_t/E0 (about 4e-11 for the paper's mix: a stress
 //! perturbation of ~1e-6 MPa, far above round-off). Facets whose trial is elastic take the
 //! elastic D directly (bitwise, which the block tangent's elastic base relies on,
-//! `block_tangent.rs`): see [`is_elastic_trial`].
+//! `block_tangent.rs`): see [`on_elastic_line`] (ldpmf-constitutive).
 //!
 //! **Fibers.** A facet crossed by fibers carries the traction t = σ(ε) + F(w)/A with the crack
 //! opening w = ℓ (ε − E⁻¹ σ) (formulation.md §3 item 4, §4.4; E = diag(E0, αE0, αE0)), so its
@@ -15,7 +15,7 @@
 //! fibers that carry the post-peak load of a fiber-reinforced beam.
 
 use ldpmf_constitutive::frame::FacetVector;
-use ldpmf_constitutive::matrix::{FacetConstants, FacetState, FacetStrain, MatrixParams, update};
+use ldpmf_constitutive::matrix::{FacetStrain, on_elastic_line, update};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
@@ -58,7 +58,7 @@ pub fn trial_tangents_into(model: &Model, with_fibers: bool, out: &mut [FacetTan
         .for_each(|(f, o)| {
             let c = &committed[f];
             let t = &trial[f];
-            if p.is_elastic() || is_elastic_trial(p, &fa.constants[f], t) {
+            if p.is_elastic() || on_elastic_line(p, &fa.constants[f], t) {
                 *o = elastic;
                 return;
             }
@@ -89,39 +89,6 @@ pub fn trial_tangents_into(model: &Model, with_fibers: bool, out: &mut [FacetTan
     if with_fibers {
         add_fiber_tangents(model, out);
     }
-}
-
-/// Relative tolerance of "σ = E ε" in [`is_elastic_trial`]: far above the round-off of an
-/// elastic history (a few ulps per step), far below any damage that changes the tangent.
-const ELASTIC_LINE_TOLERANCE: f64 = 1e-12;
-
-/// A facet whose trial is on the elastic line of the matrix law (formulation.md §3), whose
-/// tangent is therefore diag(E0, αE0, αE0) exactly:
-///
-/// * it never reached the tensile strength: χ_max E0 ≤ σ_t of the facet (with
-///   c = α/r_st'² ≤ 1/2 the tension–shear strength σ_0(ω) is ≥ σ_t at every ω, so the
-///   boundary never softened it; larger c: no short cut);
-/// * its trial stress is σ = diag(E0, αE0, αE0) ε within [`ELASTIC_LINE_TOLERANCE`]
-///   (relative, with an absolute floor of that fraction of σ_t for components near zero): no
-///   plastic slip or pore collapse in compression, whose strains leave the line.
-///
-/// The dissipated energy is not a test: on the elastic line the trapezoidal dissipation is a
-/// round-off of either sign, not zero (so `dissipated == 0` marked nearly every facet of a
-/// loaded specimen as inelastic).
-#[inline]
-pub fn is_elastic_trial(p: &MatrixParams, c: &FacetConstants, t: &FacetState) -> bool {
-    let sigma_t = c.sigma_t();
-    if c.inv_ratio_sq() > 0.5 || t.chi_max(p.alpha) * p.e0 > sigma_t {
-        return false;
-    }
-    let floor = ELASTIC_LINE_TOLERANCE * sigma_t;
-    let on_line = |sig: f64, eps: f64, e: f64| {
-        let lin = e * eps;
-        (sig - lin).abs() <= ELASTIC_LINE_TOLERANCE * lin.abs().max(sig.abs()) + floor
-    };
-    on_line(t.stress.n, t.strain.n, p.e0)
-        && on_line(t.stress.m, t.strain.m, p.e_t())
-        && on_line(t.stress.l, t.strain.l, p.e_t())
 }
 
 /// Adds the fibers to the tangents of the facets they cross (module doc, "Fibers"):
@@ -155,63 +122,5 @@ fn add_fiber_tangents(model: &Model, out: &mut [FacetTangent]) {
         t[(1, 0)] += a.m / area;
         t[(2, 0)] += a.l / area;
         out[f].stress_per_strain += t;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::system::fixtures::crosscode_params;
-
-    /// Drives one facet from the virgin state along `path` (total strains), returning the
-    /// state after each increment.
-    fn drive(p: &MatrixParams, c: &FacetConstants, path: &[[f64; 3]]) -> Vec<FacetState> {
-        let mut s = FacetState::default();
-        path.iter()
-            .map(|e| {
-                let d = FacetStrain::new(e[0] - s.strain.n, e[1] - s.strain.m, e[2] - s.strain.l);
-                s = update(p, c, &s, d, 0.0).state;
-                s
-            })
-            .collect()
-    }
-
-    /// Elastic loading and unloading in tension, shear and compression stays on the elastic
-    /// line although the law's trapezoidal dissipation is a non-zero round-off there; a
-    /// cracked facet and a facet that slipped in compression are not elastic.
-    #[test]
-    fn elastic_trial_test_follows_the_law_not_the_dissipation_round_off() {
-        let p = crosscode_params();
-        let c = FacetConstants::new(&p, 10.0);
-        let e_lim = c.sigma_t() / p.e0;
-        // Below the strength: a cycle with shear, through compression and back.
-        let elastic_path: Vec<[f64; 3]> = (0..200)
-            .map(|k| {
-                let t = k as f64 / 199.0 * std::f64::consts::TAU;
-                [
-                    0.6 * e_lim * t.sin(),
-                    0.3 * e_lim * (1.3 * t).cos(),
-                    0.2 * e_lim * t.cos(),
-                ]
-            })
-            .collect();
-        let states = drive(&p, &c, &elastic_path);
-        assert!(
-            states.iter().any(|s| s.dissipated != 0.0),
-            "the round-off this test is about did not occur"
-        );
-        for (k, s) in states.iter().enumerate() {
-            assert!(is_elastic_trial(&p, &c, s), "increment {k}: {s:?}");
-        }
-        // Past the tensile strength, then unloaded to half: damaged.
-        let cracked = drive(&p, &c, &[[2.0 * e_lim, 0.0, 0.0], [1.0 * e_lim, 0.0, 0.0]]);
-        assert!(cracked.iter().all(|s| !is_elastic_trial(&p, &c, s)));
-        // Strong compression with a large shear: the frictional slip leaves the line.
-        let slipped = drive(
-            &p,
-            &c,
-            &[[-2.0 * e_lim, 0.0, 0.0], [-2.0 * e_lim, 40.0 * e_lim, 0.0]],
-        );
-        assert!(!is_elastic_trial(&p, &c, &slipped[1]), "{:?}", slipped[1]);
     }
 }

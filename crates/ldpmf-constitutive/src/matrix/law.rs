@@ -23,8 +23,29 @@ use super::state::{FacetState, FacetStrain, FacetStress, FacetUpdate};
 /// * An increment across eps_N = 0 (crack closing or opening) is split at the crossing, the
 ///   part on each side going through its own branch, so that the result does not depend on
 ///   where the step boundaries fall (the VUEL, with its tiny explicit steps, does not split).
+/// * A facet on the elastic line that stays inside the elastic domain ([`elastic_line_update`])
+///   gets sigma = diag(E0, E_T, E_T) eps in total form and no dissipation: what the branches
+///   above give in exact arithmetic, without their square roots (most facets of a specimen,
+///   most of the time).
 #[inline]
 pub fn update(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    state: &FacetState,
+    d_eps: FacetStrain,
+    eps_v: f64,
+) -> FacetUpdate {
+    if !params.is_elastic()
+        && let Some(up) = elastic_line_update(params, c, state, state.strain + d_eps)
+    {
+        return up;
+    }
+    update_branches(params, c, state, d_eps, eps_v)
+}
+
+/// [`update`] without the elastic-line short cut: the branches of the law.
+#[inline(always)]
+fn update_branches(
     params: &MatrixParams,
     c: &FacetConstants,
     state: &FacetState,
@@ -73,22 +94,129 @@ fn update_crossing(
     update_single(params, c, state, d_eps, eps_v, open_new)
 }
 
+/// Relative tolerance of "sigma = E eps" in [`on_elastic_line`]: far above the round-off of an
+/// elastic history (a few ulps per step), far below any damage, slip or compaction.
+pub const ELASTIC_LINE_TOLERANCE: f64 = 1e-12;
+
+/// True when the facet's strength and friction parameters admit the elastic-line short cut
+/// (the conditions of [`elastic_line_update`] that do not depend on the state):
+/// c = alpha/r_st'^2 <= 1/2, so that the tension-shear strength sigma_0(omega) >= sigma_t at
+/// every omega (formulation §3.2: then 2 chi >= G, see [`tension_shear`]); sqrt(alpha) sigma_t <
+/// sigma_s, so that a shear strain inside the tensile limit, sqrt(alpha) E0 eps_T <= sigma_t,
+/// stays below the cohesion in compression (and its r_s softening has not started);
+/// mu_0 >= mu_inf >= 0 (validated parameters), so that friction only adds strength.
+#[inline(always)]
+fn elastic_short_cut_admitted(params: &MatrixParams, c: &FacetConstants) -> bool {
+    let sigma_t = c.sigma_t();
+    let sigma_s = params.r_st * params.sigma_t;
+    (c.inv_ratio_sq() <= 0.5)
+        & (params.alpha * sigma_t * sigma_t < sigma_s * sigma_s)
+        & (params.mu_inf >= 0.0)
+        & (params.mu_0 >= params.mu_inf)
+}
+
+/// A state on the elastic line of the law (formulation.md §3): it never reached the tensile
+/// strength, chi_max E0 <= sigma_t of the facet, and its stress is diag(E0, E_T, E_T) times its
+/// strain within [`ELASTIC_LINE_TOLERANCE`] (relative, with an absolute floor of that fraction
+/// of sigma_t for components near zero), so no slip or pore collapse moved it off the line. With
+/// [`elastic_short_cut_admitted`] parameters false when c = alpha/r_st'^2 > 1/2 (sigma_0(omega)
+/// may then fall below sigma_t). Its tangent is then diag(E0, E_T, E_T) exactly.
+///
+/// The dissipated energy is not a test: on the elastic line the trapezoidal dissipation of the
+/// branches is a round-off of either sign, not zero.
+#[inline]
+pub fn on_elastic_line(params: &MatrixParams, c: &FacetConstants, state: &FacetState) -> bool {
+    let sigma_t = c.sigma_t();
+    if c.inv_ratio_sq() > 0.5 {
+        return false;
+    }
+    let chi_max2 = state.eps_n_max * state.eps_n_max + params.alpha * state.eps_t_max_sq;
+    // `<=` is false for a NaN history: not on the line.
+    let within_strength = chi_max2 * params.e0 * params.e0 <= sigma_t * sigma_t;
+    within_strength && stress_on_line(params, sigma_t, &state.stress, &state.strain)
+}
+
+#[inline(always)]
+fn stress_on_line(
+    params: &MatrixParams,
+    sigma_t: f64,
+    stress: &FacetStress,
+    strain: &FacetStrain,
+) -> bool {
+    let floor = ELASTIC_LINE_TOLERANCE * sigma_t;
+    let on = |sig: f64, eps: f64, e: f64| {
+        let lin = e * eps;
+        (sig - lin).abs() <= ELASTIC_LINE_TOLERANCE * lin.abs().max(sig.abs()) + floor
+    };
+    let e_t = params.alpha * params.e0;
+    on(stress.n, strain.n, params.e0) && on(stress.m, strain.m, e_t) && on(stress.l, strain.l, e_t)
+}
+
+/// The elastic-line short cut of [`update`], with the new *total* strain `strain`: for callers
+/// that run it first over many facets and [`update`] only where it gives `None` (the same
+/// result as [`update`] either way, to round-off; a loop without the branches' code in it
+/// compiles to much faster code). `Some` when the parameters admit it
+/// ([`elastic_short_cut_admitted`]), the old state lies exactly on the elastic line (stress =
+/// diag(E0, E_T, E_T) strain to the last bit, which this function's own results do; states
+/// the branches computed go on through the branches) and the increment stays inside the
+/// elastic domain:
+///
+/// * the new history maxima keep chi_max E0 <= sigma_t: in tension the boundary is
+///   sigma_0(omega) >= sigma_t >= E0 chi (no softening, and the k_t rule cannot act, since
+///   chi > 0 >= k_t (chi_max - sigma_0/E0)); in compression the shear strain is inside the
+///   cohesion (see [`elastic_short_cut_admitted`]);
+/// * E0 eps_N >= -sigma_c0 at both ends of the increment (no pore collapse; eps_N along the
+///   increment lies between them);
+///
+/// Then every branch of the law gives sigma = diag(E0, E_T, E_T) eps in exact arithmetic, which
+/// this returns in total form (no drift of old + increment), with no dissipation. `None`
+/// otherwise: the caller runs the branches. One exception, on purpose: for 0 < eps_N <=
+/// [`EPS_N_ZERO`], the band in which the branches count round-off strains as closed and give
+/// sigma_N = min(0, sigma_N,old + E0 d eps_N), this keeps sigma_N = E0 eps_N, which differs by
+/// at most E0 [`EPS_N_ZERO`] (1e-11 MPa for E0 = 50 GPa). Without it, the round-off strains
+/// of a wave front arriving at a facet at rest (1e-27 and the like) would put the facet's
+/// stress off the line for good, and most facets would leave the short cut in the first steps.
+#[inline(always)]
+pub fn elastic_line_update(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    state: &FacetState,
+    strain: FacetStrain,
+) -> Option<FacetUpdate> {
+    let e0 = params.e0;
+    let e_t = params.alpha * e0;
+    let sigma_t = c.sigma_t();
+    let eps_t2 = strain.m * strain.m + strain.l * strain.l;
+    let eps_n_max = state.eps_n_max.max(strain.n);
+    let eps_t_max_sq = state.eps_t_max_sq.max(eps_t2);
+    let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max_sq;
+    let lowest_n = state.strain.n.min(strain.n);
+    let (old, old_strain) = (&state.stress, &state.strain);
+    // `&`, not `&&`: the tests are cheap and almost always all true; one branch.
+    let inside = (chi_max2 * e0 * e0 <= sigma_t * sigma_t)
+        & (e0 * lowest_n >= -params.sigma_c0)
+        & (old.n == e0 * old_strain.n)
+        & (old.m == e_t * old_strain.m)
+        & (old.l == e_t * old_strain.l);
+    if !(inside & elastic_short_cut_admitted(params, c)) {
+        return None;
+    }
+    Some(FacetUpdate {
+        state: FacetState {
+            strain,
+            stress: FacetStress::new(e0 * strain.n, e_t * strain.m, e_t * strain.l),
+            eps_n_max,
+            eps_t_max_sq,
+            dissipated: state.dissipated,
+        },
+        dissipation: 0.0,
+    })
+}
+
 /// Normal strains at or below this (machine epsilon, 2.2e-16) count as closed: the
 /// compression-friction branch applies (as in the VUEL, which zeroes |eps_N| < EPSILON), so that
 /// round-off around eps_N = 0 does not switch the facet into the tension branch.
 pub const EPS_N_ZERO: f64 = f64::EPSILON;
-
-/// Running maximum of a norm given its square: max(`max`, sqrt(`norm2`)), taking the square
-/// root only when the maximum can grow. Exact: for `norm2` <= fl(max^2), sqrt(norm2) <=
-/// sqrt(fl(max^2)) = max (a correctly rounded sqrt is monotone and sqrt(fl(x^2)) = x).
-#[inline(always)]
-fn running_max_of_sqrt(max: f64, norm2: f64) -> f64 {
-    if norm2 > max * max {
-        max.max(norm2.sqrt())
-    } else {
-        max
-    }
-}
 
 /// One increment through one branch: tension-shear if `tension`, else compression-friction.
 /// Out of line on purpose: measured (docs/design/matrix-law.md, Performance) 10-15 % faster on
@@ -109,7 +237,7 @@ fn update_single(
     // eps_T^2 = eps_M^2 + eps_L^2; eps_T itself only when its maximum grows.
     let eps_t2 = strain.m * strain.m + strain.l * strain.l;
     let eps_n_max = state.eps_n_max.max(strain.n);
-    let eps_t_max = running_max_of_sqrt(state.eps_t_max, eps_t2);
+    let eps_t_max_sq = state.eps_t_max_sq.max(eps_t2);
 
     if params.is_elastic() {
         let e_t = alpha * e0;
@@ -123,7 +251,7 @@ fn update_single(
                 strain,
                 stress,
                 eps_n_max,
-                eps_t_max,
+                eps_t_max_sq,
                 ..*state
             },
             dissipation: 0.0,
@@ -136,11 +264,28 @@ fn update_single(
     let inv_alpha = 1.0 / alpha;
     let (stress, dissipation) = if tension {
         tension_shear(
-            params, c, state, &strain, d_eps, eps_t2, eps_n_max, eps_t_max, inv_e0, inv_alpha,
+            params,
+            c,
+            state,
+            &strain,
+            d_eps,
+            eps_t2,
+            eps_n_max,
+            eps_t_max_sq,
+            inv_e0,
+            inv_alpha,
         )
     } else {
         let (stress, inv_e_n) = compression_friction(
-            params, &old, &strain, d_eps, eps_v, eps_n_max, eps_t_max, inv_e0, inv_alpha,
+            params,
+            &old,
+            &strain,
+            d_eps,
+            eps_v,
+            eps_n_max,
+            eps_t_max_sq,
+            inv_e0,
+            inv_alpha,
         );
         let d = trapezoidal_dissipation(&stress, &old, d_eps, inv_e_n, inv_e0 * inv_alpha);
         (stress, d)
@@ -151,7 +296,7 @@ fn update_single(
             strain,
             stress,
             eps_n_max,
-            eps_t_max,
+            eps_t_max_sq,
             dissipated: state.dissipated + dissipation,
         },
         dissipation,
@@ -209,7 +354,7 @@ fn tension_shear(
     d_eps: FacetStrain,
     eps_t2: f64,
     eps_n_max: f64,
-    eps_t_max: f64,
+    eps_t_max_sq: f64,
     inv_e0: f64,
     inv_alpha: f64,
 ) -> (FacetStress, f64) {
@@ -233,7 +378,7 @@ fn tension_shear(
     }
     let inv_chi = 1.0 / chi;
     let chi_old = state.strain.effective(alpha);
-    let chi_max = (eps_n_max * eps_n_max + alpha * eps_t_max * eps_t_max).sqrt();
+    let chi_max = (eps_n_max * eps_n_max + alpha * eps_t_max_sq).sqrt();
 
     // Strength sigma_0(omega) and its reciprocal.
     let (s0, inv_s0) = if alpha_eps_t2 == 0.0 {
@@ -304,7 +449,7 @@ fn compression_friction(
     d_eps: FacetStrain,
     eps_v: f64,
     eps_n_max: f64,
-    eps_t_max: f64,
+    eps_t_max_sq: f64,
     inv_e0: f64,
     inv_alpha: f64,
 ) -> (FacetStress, f64) {
@@ -329,7 +474,7 @@ fn compression_friction(
     // Shear: cohesive part (softened with r_s > 0, VUEL) plus friction.
     let sigma_s = params.r_st * params.sigma_t;
     let cohesion = if params.r_s > 0.0 {
-        let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max * eps_t_max;
+        let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max_sq;
         let excess = (chi_max2 * inv_alpha).sqrt() - sigma_s / e_t;
         if excess < 0.0 {
             sigma_s
@@ -415,4 +560,205 @@ fn friction_gain(params: &MatrixParams, inv_sigma_n0: f64, sigma_n: f64) -> f64 
     let d_mu = params.mu_0 - params.mu_inf;
     let s_n0 = params.sigma_n0;
     d_mu * s_n0 * (1.0 - (sigma_n * inv_sigma_n0).exp()) - params.mu_inf * sigma_n
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn paper() -> MatrixParams {
+        MatrixParams::from_ron_str(include_str!("../../../../data/materials/paper_table3.ron"))
+            .expect("paper_table3.ron parses")
+    }
+
+    /// Drives one facet from the virgin state along `path` (total strains) with [`update`].
+    fn drive(p: &MatrixParams, c: &FacetConstants, path: &[[f64; 3]]) -> Vec<FacetState> {
+        let mut s = FacetState::default();
+        path.iter()
+            .map(|e| {
+                let d = FacetStrain::new(e[0] - s.strain.n, e[1] - s.strain.m, e[2] - s.strain.l);
+                s = update(p, c, &s, d, 0.0).state;
+                s
+            })
+            .collect()
+    }
+
+    /// An elastic cycle with shear, through compression and back, takes the short cut at every
+    /// increment (no dissipation at all, not even round-off) and stays on the elastic line; a
+    /// cracked facet and a facet that slipped in compression leave it.
+    #[test]
+    fn elastic_line_holds_along_an_elastic_cycle_and_not_after_cracking_or_slip() {
+        let p = paper();
+        let c = FacetConstants::new(&p, 10.0);
+        let e_lim = c.sigma_t() / p.e0;
+        let elastic_path: Vec<[f64; 3]> = (0..200)
+            .map(|k| {
+                let t = k as f64 / 199.0 * std::f64::consts::TAU;
+                [
+                    0.6 * e_lim * t.sin(),
+                    0.3 * e_lim * (1.3 * t).cos(),
+                    0.2 * e_lim * t.cos(),
+                ]
+            })
+            .collect();
+        let mut s = FacetState::default();
+        for (k, e) in elastic_path.iter().enumerate() {
+            let d = FacetStrain::new(e[0] - s.strain.n, e[1] - s.strain.m, e[2] - s.strain.l);
+            assert!(
+                elastic_line_update(&p, &c, &s, s.strain + d).is_some(),
+                "increment {k} left the short cut: {s:?}"
+            );
+            s = update(&p, &c, &s, d, 0.0).state;
+            assert_eq!(s.dissipated, 0.0, "increment {k}");
+            assert!(on_elastic_line(&p, &c, &s), "increment {k}: {s:?}");
+        }
+        // Past the tensile strength, then unloaded to half: damaged.
+        let cracked = drive(&p, &c, &[[2.0 * e_lim, 0.0, 0.0], [1.0 * e_lim, 0.0, 0.0]]);
+        assert!(cracked.iter().all(|s| !on_elastic_line(&p, &c, s)));
+        assert!(cracked[1].stress.n < 0.9 * p.e0 * cracked[1].strain.n);
+        // Strong compression with a large shear: the frictional slip leaves the line.
+        let slipped = drive(
+            &p,
+            &c,
+            &[[-2.0 * e_lim, 0.0, 0.0], [-2.0 * e_lim, 40.0 * e_lim, 0.0]],
+        );
+        assert!(!on_elastic_line(&p, &c, &slipped[1]), "{:?}", slipped[1]);
+        // Pore collapse: beyond sigma_c0 in compression, then back.
+        let e_c = p.sigma_c0 / p.e0;
+        let collapsed = drive(&p, &c, &[[-3.0 * e_c, 0.0, 0.0], [-0.5 * e_c, 0.0, 0.0]]);
+        assert!(
+            !on_elastic_line(&p, &c, &collapsed[1]),
+            "{:?}",
+            collapsed[1]
+        );
+    }
+
+    /// Round-off strains of a facet at rest (a wave front arriving: 1e-27) fall in the closed
+    /// band 0 < eps_N <= EPS_N_ZERO, where the branches give sigma_N = 0. The short cut keeps
+    /// sigma_N = E0 eps_N (within E0 EPS_N_ZERO of the branches), so the facet stays on it for
+    /// the loading that follows.
+    #[test]
+    fn round_off_strains_of_a_facet_at_rest_keep_it_on_the_short_cut() {
+        let p = paper();
+        let c = FacetConstants::new(&p, 10.0);
+        let rest = FacetState::default();
+        let tiny = FacetStrain::new(4.4e-27, 3.1e-24, -4.0e-27);
+        let fast = elastic_line_update(&p, &c, &rest, tiny).expect("short cut");
+        let branches = update_branches(&p, &c, &rest, tiny, 0.0);
+        assert_eq!(branches.state.stress.n, 0.0);
+        assert_eq!(fast.state.stress.n, p.e0 * tiny.n);
+        assert!((fast.state.stress.n - branches.state.stress.n).abs() <= p.e0 * EPS_N_ZERO);
+        assert_eq!(fast.state.stress.m, branches.state.stress.m);
+        // The next, real increment still takes the short cut.
+        let e_lim = c.sigma_t() / p.e0;
+        let next = FacetStrain::new(0.5 * e_lim, 0.1 * e_lim, 0.0);
+        assert!(elastic_line_update(&p, &c, &fast.state, next).is_some());
+        // Through `update`, the state is the short cut's.
+        assert_eq!(update(&p, &c, &rest, tiny, 0.0).state, fast.state);
+    }
+
+    /// A strength ratio with c = alpha/r_st'^2 > 1/2 (sigma_0(omega) can fall below sigma_t)
+    /// turns the short cut off; so do friction coefficients with mu_0 < mu_inf.
+    #[test]
+    fn elastic_line_short_cut_is_off_where_its_proof_does_not_hold() {
+        let mut p = paper();
+        p.r_st = 0.6; // c = 0.25 / 0.36 > 1/2
+        let c = FacetConstants::new(&p, 10.0);
+        assert!(c.inv_ratio_sq() > 0.5);
+        let d = FacetStrain::new(1e-6, 1e-6, 0.0);
+        assert!(elastic_line_update(&p, &c, &FacetState::default(), d).is_none());
+        let mut p = paper();
+        p.mu_inf = 0.5;
+        let c = FacetConstants::new(&p, 10.0);
+        assert!(elastic_line_update(&p, &c, &FacetState::default(), d).is_none());
+    }
+
+    fn params_strategy() -> impl Strategy<Value = MatrixParams> {
+        (
+            1e4..6e4f64,
+            0.05..0.6f64,
+            1.0..8.0f64,
+            1.0..4.0f64,
+            prop_oneof![Just(0.0), 0.1..2.0f64],
+            prop_oneof![Just(0.0), 0.1..0.9f64],
+            20.0..300.0f64,
+        )
+            .prop_map(
+                |(e0, alpha, sigma_t, r_st, r_s, k_t, sigma_c0)| MatrixParams {
+                    e0,
+                    alpha,
+                    sigma_t,
+                    r_st,
+                    r_s,
+                    k_t,
+                    sigma_c0,
+                    ..paper()
+                },
+            )
+    }
+
+    proptest! {
+        /// Wherever the short cut applies, the branches of the law give the same stresses
+        /// (to round-off: 1e-12 of the strength scale), the same history and a dissipation
+        /// that is round-off; along random paths in and out of the elastic domain (up to 1.3
+        /// times the tensile limit strain in every component, compression to 1.3 sigma_c0).
+        #[test]
+        fn elastic_line_short_cut_matches_the_branches(
+            p in params_strategy(),
+            length in 1.0..1000.0f64,
+            path in prop::collection::vec(
+                (-1.3..1.3f64, -1.3..1.3f64, -1.3..1.3f64, -1.3..0.0f64, any::<bool>()),
+                1..40,
+            ),
+        ) {
+            let c = FacetConstants::new(&p, length);
+            let e_lim = c.sigma_t() / p.e0;
+            let e_c = p.sigma_c0 / p.e0;
+            let mut s = FacetState::default();
+            for (n, m, l, comp, deep) in path {
+                let target_n = if deep { comp * e_c } else { n * e_lim };
+                let d = FacetStrain::new(
+                    target_n - s.strain.n,
+                    m * e_lim - s.strain.m,
+                    l * e_lim - s.strain.l,
+                );
+                let branches = update_branches(&p, &c, &s, d, 0.0);
+                if let Some(fast) = elastic_line_update(&p, &c, &s, s.strain + d) {
+                    // Round-off scales with the largest stress of the increment.
+                    let scale = c
+                        .sigma_t()
+                        .max(branches.state.stress.n.abs())
+                        .max(s.stress.n.abs());
+                    // sigma_N also within the closed band's E0 EPS_N_ZERO (the one documented
+                    // exception of the short cut).
+                    let band = p.e0 * EPS_N_ZERO;
+                    for (a, b, tol) in [
+                        (fast.state.stress.n, branches.state.stress.n, 1e-12 * scale + band),
+                        (fast.state.stress.m, branches.state.stress.m, 1e-12 * scale),
+                        (fast.state.stress.l, branches.state.stress.l, 1e-12 * scale),
+                    ] {
+                        prop_assert!((a - b).abs() <= tol, "{a} vs {b} from {s:?}, {d:?}");
+                    }
+                    // The same strains and history maxima; an increment across eps_N = 0 adds
+                    // its two parts in the branches (a few ulps).
+                    for (a, b) in [
+                        (fast.state.eps_n_max, branches.state.eps_n_max),
+                        (fast.state.eps_t_max_sq, branches.state.eps_t_max_sq),
+                        (fast.state.strain.n, branches.state.strain.n),
+                        (fast.state.strain.m, branches.state.strain.m),
+                        (fast.state.strain.l, branches.state.strain.l),
+                    ] {
+                        prop_assert!((a - b).abs() <= 1e-15 * a.abs().max(e_lim), "{a} vs {b}");
+                    }
+                    prop_assert!(
+                        branches.dissipation.abs() <= 1e-12 * scale * scale / p.e0,
+                        "branches dissipate {} from {s:?}, {d:?}", branches.dissipation
+                    );
+                    prop_assert_eq!(fast.dissipation, 0.0);
+                }
+                s = update(&p, &c, &s, d, 0.0).state;
+            }
+        }
+    }
 }

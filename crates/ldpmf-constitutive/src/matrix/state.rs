@@ -120,8 +120,10 @@ pub struct FacetState {
     pub stress: FacetStress,
     /// Largest normal strain eps_N,max reached so far (starts at 0).
     pub eps_n_max: f64,
-    /// Largest total shear strain eps_T,max reached so far (starts at 0).
-    pub eps_t_max: f64,
+    /// Square of the largest total shear strain reached so far, eps_T,max^2 (starts at 0):
+    /// the law only ever needs the square, so no square root is taken per increment
+    /// ([`FacetState::eps_t_max`] gives eps_T,max).
+    pub eps_t_max_sq: f64,
     /// Dissipated energy per unit facet volume (A l), MPa = N mm / mm^3 (formulation §3.5;
     /// multiply by A l for N mm).
     pub dissipated: f64,
@@ -132,7 +134,13 @@ impl FacetState {
     /// (formulation §3.1).
     #[inline]
     pub fn chi_max(&self, alpha: f64) -> f64 {
-        (self.eps_n_max * self.eps_n_max + alpha * self.eps_t_max * self.eps_t_max).sqrt()
+        (self.eps_n_max * self.eps_n_max + alpha * self.eps_t_max_sq).sqrt()
+    }
+
+    /// Largest total shear strain reached so far, eps_T,max = sqrt(eps_t_max_sq).
+    #[inline]
+    pub fn eps_t_max(&self) -> f64 {
+        self.eps_t_max_sq.sqrt()
     }
 
     /// Crack opening (formulation §3.4), mm: w_N = l (eps_N - sigma_N/E_N),

@@ -2042,8 +2042,9 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 s,
                 "## Solver (quasi-static, control {})\n\n| iterated unknowns | steps | cuts | \
                  corrections | residuals | Krylov iterations | factorizations | factor entries | \
-                 residual s | Krylov s | factor s |\n|---|---|---|---|---|---|---|---|---|---|---|\n\
-                 | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} |\n",
+                 residual s | Krylov s (products, preconditioner) | factor s |\n\
+                 |---|---|---|---|---|---|---|---|---|---|---|\n\
+                 | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} ({:.2}, {:.2}) | {:.2} |\n",
                 control.name(),
                 st.iterated_unknowns,
                 st.steps,
@@ -2055,6 +2056,8 @@ fn summary_markdown(r: &RunReport, scenario: &Path, control: Control) -> String 
                 st.factor_entries,
                 st.residual_s,
                 st.cg_s,
+                st.product_s,
+                st.precondition_s,
                 st.factor_s
             );
             let _ = writeln!(
