@@ -1,7 +1,11 @@
 //! The internal-force sweep (formulation.md §2, §3), one pass over the tetrahedra: per
 //! tetrahedron its volumetric strain, then per facet of it strain → matrix law → loads on its
 //! two nodes, summed on the tetrahedron's four nodes ([`super::TetNodalLoads`]); then a
-//! deterministic gather per node over its tetrahedra ([`super::NodeTets`]).
+//! deterministic gather per node over its tetrahedra ([`super::NodeTets`]). Within a
+//! tetrahedron the facets go through three short loops: strains and the law's elastic-line
+//! short cut (`elastic_line_update`, most facets most of the time), the law's branches for the
+//! others, then the loads (docs/performance.md, "The elastic-line short cut and the sweep in
+//! three passes").
 //!
 //! Strains are total: ε = B q from the total DOFs q (reference configuration, as the VUEL with
 //! `LargeDefFlag = .false.`), and the law receives the increment ε − ε_committed. The trial
