@@ -184,6 +184,12 @@ pub fn elastic_line_update(
     strain: FacetStrain,
 ) -> Option<FacetUpdate> {
     let e0 = params.e0;
+    let (old, old_strain) = (&state.stress, &state.strain);
+    // Decided first, with its own branch: a cracked, crushed or slipped facet is off the line
+    // in sigma_N, so the branches' callers pay one product and one comparison here.
+    if old.n != e0 * old_strain.n {
+        return None;
+    }
     let e_t = params.alpha * e0;
     let sigma_t = c.sigma_t();
     let eps_t2 = strain.m * strain.m + strain.l * strain.l;
@@ -191,11 +197,9 @@ pub fn elastic_line_update(
     let eps_t_max_sq = state.eps_t_max_sq.max(eps_t2);
     let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max_sq;
     let lowest_n = state.strain.n.min(strain.n);
-    let (old, old_strain) = (&state.stress, &state.strain);
     // `&`, not `&&`: the tests are cheap and almost always all true; one branch.
     let inside = (chi_max2 * e0 * e0 <= sigma_t * sigma_t)
         & (e0 * lowest_n >= -params.sigma_c0)
-        & (old.n == e0 * old_strain.n)
         & (old.m == e_t * old_strain.m)
         & (old.l == e_t * old_strain.l);
     if !(inside & elastic_short_cut_admitted(params, c)) {
