@@ -397,7 +397,11 @@ pub fn derive_scenario(
     if let Some(p) = dest.parent() {
         std::fs::create_dir_all(p).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    std::fs::write(dest, text).map_err(|e| format!("{}: cannot write it: {e}", dest.display()))
+    // Written beside and renamed into place, so that a reader (another bench started at the
+    // same time) never sees a half-written file.
+    let tmp = dest.with_extension(format!("ron.{}.tmp", std::process::id()));
+    std::fs::write(&tmp, text).map_err(|e| format!("{}: cannot write it: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, dest).map_err(|e| format!("{}: cannot write it: {e}", dest.display()))
 }
 
 /// Statistics of `values` (`None` when empty or not finite).

@@ -29,9 +29,11 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "target/verify")]
     pub out: PathBuf,
-    /// Folder for the copies of the summary and plots.
-    #[arg(long, default_value = "docs/verification")]
-    pub docs: PathBuf,
+    /// Folder for the copies of the summary and plots (default `docs/verification` for a
+    /// full run; a run shortened by `--end-time` writes no copies unless this is given, so
+    /// that a timing run does not replace the published results).
+    #[arg(long)]
+    pub docs: Option<PathBuf>,
     /// Selective mass scaling to this stable step, s (default per test; 0 = physical masses).
     #[arg(long)]
     pub target_dt: Option<f64>,
@@ -73,6 +75,34 @@ pub struct Args {
     pub qs_ordering: String,
 }
 
+/// The published copies' folder when a full run is made.
+const DEFAULT_DOCS: &str = "docs/verification";
+
+impl Args {
+    /// Where this run writes the docs copies (None: a shortened run without `--docs`).
+    fn docs_dir(&self) -> Option<PathBuf> {
+        match (&self.docs, self.end_time) {
+            (Some(d), _) => Some(d.clone()),
+            (None, None) => Some(PathBuf::from(DEFAULT_DOCS)),
+            (None, Some(_)) => None,
+        }
+    }
+
+    /// `<docs>/<name>` when this run writes docs copies.
+    fn docs_file(&self, name: &str) -> Option<PathBuf> {
+        self.docs_dir().map(|d| d.join(name))
+    }
+}
+
+/// Writes a chart as PNG to `path` when there is one (a failure is reported, not fatal).
+fn plot_to(chart: &Chart, path: Option<PathBuf>) {
+    if let Some(p) = path
+        && let Err(e) = write_png(chart, &p, (1000, 700))
+    {
+        eprintln!("plot: {e}");
+    }
+}
+
 /// Largest relative difference of the quasi-static TPB peak from our explicit one (issue #6).
 const EXPLICIT_PEAK_TOLERANCE: f64 = 0.02;
 
@@ -81,7 +111,9 @@ const EXPLICIT_PEAK_TOLERANCE: f64 = 0.02;
 /// a fresh `target/` does not drop the others from the docs).
 fn publish_summary(args: &Args, rows: &[SummaryRow]) -> crate::XResult {
     update_summary(&args.out.join("crosscode-summary.csv"), rows)?;
-    update_summary(&args.docs.join("crosscode-summary.csv"), rows)?;
+    if let Some(p) = args.docs_file("crosscode-summary.csv") {
+        update_summary(&p, rows)?;
+    }
     Ok(())
 }
 
@@ -115,7 +147,13 @@ pub fn run(args: Args) -> crate::XResult {
         .into());
     }
     std::fs::create_dir_all(&args.out)?;
-    std::fs::create_dir_all(&args.docs)?;
+    match args.docs_dir() {
+        Some(d) => std::fs::create_dir_all(d)?,
+        None => println!(
+            "docs copies (summary, plots) not written: the run is shortened by --end-time \
+             (give --docs DIR to write them)"
+        ),
+    }
     let t0 = std::time::Instant::now();
     let mut bench = Benchmark::build(test, &args.data)?;
     println!(
@@ -247,10 +285,7 @@ pub fn run(args: Args) -> crate::XResult {
             y_label: yl.into(),
             series,
         };
-        let png = args.docs.join(format!("crosscode-{}.png", test.dir()));
-        if let Err(e) = write_png(&chart, &png, (1000, 700)) {
-            eprintln!("plot: {e}");
-        }
+        plot_to(&chart, args.docs_file(&format!("crosscode-{}.png", test.dir())));
         let ours_end = ours.iter().map(|p| p.0).fold(0.0, f64::max);
         match test {
             TestName::UniaxialStrain => {
@@ -500,9 +535,7 @@ fn run_tpb(args: &Args, bench: &Benchmark) -> crate::XResult {
         y_label: "load P [N]".into(),
         series,
     };
-    if let Err(e) = write_png(&chart, &args.docs.join("crosscode-tpb.png"), (1000, 700)) {
-        eprintln!("plot: {e}");
-    }
+    plot_to(&chart, args.docs_file("crosscode-tpb.png"));
     // Peak load: compared only once our curve has passed its peak (the last load below 90 %
     // of the largest), otherwise reported as not compared.
     let ours_peak = ours.iter().map(|q| q.1).fold(f64::NEG_INFINITY, f64::max);
@@ -731,13 +764,7 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         y_label: "load P [N]".into(),
         series,
     };
-    if let Err(e) = write_png(
-        &chart,
-        &args.docs.join("crosscode-tpb-quasi-static.png"),
-        (1000, 700),
-    ) {
-        eprintln!("plot: {e}");
-    }
+    plot_to(&chart, args.docs_file("crosscode-tpb-quasi-static.png"));
     let mut rows = Vec::new();
     let mut failed = Vec::new();
     let mut made = 0usize;
@@ -806,7 +833,10 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         stat("explicit_peak_difference_percent", diff);
         // The explicit run's wall time as its summary row recorded it (the out folder, else the
         // docs copy).
-        let docs_summary = args.docs.join("crosscode-summary.csv");
+        let docs_summary = args
+            .docs_dir()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_DOCS))
+            .join("crosscode-summary.csv");
         if let Some(ew) = summary_value(&summary, "tpb", "wall_s")
             .or_else(|| summary_value(&docs_summary, "tpb", "wall_s"))
         {

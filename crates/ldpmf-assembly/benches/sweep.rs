@@ -93,6 +93,7 @@ fn bench(c: &mut Criterion) {
             "{name}: single-thread CPU time per sweep {cpu_ms:.2} ms ({:.1} ns per facet)",
             cpu_ms * 1e6 / m.n_facets() as f64
         );
+        elastic_in_place_against_trial(&mut m);
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -104,6 +105,54 @@ fn bench(c: &mut Criterion) {
             );
         }
     }
+}
+
+/// An elastic field that changes from sweep to sweep (the explicit solver's case: almost every
+/// facet on the law's elastic-line short cut): `internal_forces` (states updated in place)
+/// against `trial_forces` (states written to the trial array), interleaved sweep by sweep on
+/// two threads so that the machine's drifts hit both alike; min and median wall time of 40
+/// sweeps each.
+fn elastic_in_place_against_trial(m: &mut Model) {
+    let field = |s: f64| -> Vec<NodeDofs> {
+        m.nodes
+            .iter()
+            .map(|p| {
+                NodeDofs::new(
+                    s * Vector3::new(1e-7 * p.y, 2e-7 * p.x, -1e-6 * p.z),
+                    Vector3::zeros(),
+                )
+            })
+            .collect()
+    };
+    let (ua, ub) = (field(1.0), field(1.1));
+    let mut f = vec![NodeLoad::ZERO; m.n_nodes()];
+    let threads = 2;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let (mut in_place, mut trial) = (Vec::new(), Vec::new());
+    pool.install(|| {
+        for k in 0..41 {
+            let u = if k % 2 == 0 { &ua } else { &ub };
+            let t0 = std::time::Instant::now();
+            m.internal_forces(u, &mut f).expect("sweep");
+            let t1 = std::time::Instant::now();
+            m.trial_forces(u, &mut f).expect("sweep");
+            let t2 = std::time::Instant::now();
+            if k > 0 {
+                in_place.push((t1 - t0).as_secs_f64() * 1e3);
+                trial.push((t2 - t1).as_secs_f64() * 1e3);
+            }
+        }
+    });
+    for v in [&mut in_place, &mut trial] {
+        v.sort_by(f64::total_cmp);
+    }
+    println!(
+        "elastic sweep, {threads} threads: in place min {:.2} / median {:.2} ms, into the trial states min {:.2} / median {:.2} ms",
+        in_place[0], in_place[20], trial[0], trial[20]
+    );
 }
 
 criterion_group! {

@@ -42,6 +42,40 @@ fn sweep_same_bits_one_and_two_threads() {
     assert!(fa.iter().zip(&fb).all(|(x, y)| x.to_bits() == y.to_bits()));
 }
 
+/// `internal_forces` writes the new facet states over the committed ones in the sweep: the
+/// forces, the committed states and the dissipation must be those of `trial_forces` then
+/// `commit`, bit for bit, along a path that cracks and crushes facets, unloads and reloads.
+#[test]
+fn internal_forces_in_place_equals_trial_then_commit() {
+    let m = prism(50.0, 50.0, 50.0, 3);
+    let mut in_place = model_of(&m, crosscode_params());
+    let mut two_arrays = in_place.clone();
+    let mut f = vec![NodeLoad::ZERO; in_place.n_nodes()];
+    for (step, s) in [1e-6, 0.02, 0.05, 0.08, 0.03, -0.02, 0.09].into_iter().enumerate() {
+        let u = field(&in_place, s);
+        in_place.internal_forces(&u, &mut f).expect("sweep");
+        let g = forces(&mut two_arrays, &u);
+        let d_trial = two_arrays.trial_dissipation();
+        two_arrays.commit();
+        assert!(
+            f.iter().zip(&g).all(|(a, b)| a == b),
+            "step {step}: forces differ"
+        );
+        assert!(
+            in_place.committed_states() == two_arrays.committed_states(),
+            "step {step}: committed states differ"
+        );
+        assert_eq!(
+            in_place.dissipated_energy().to_bits(),
+            two_arrays.dissipated_energy().to_bits(),
+            "step {step}"
+        );
+        if step == 2 {
+            assert!(d_trial > 0.0, "the path must dissipate ({d_trial})");
+        }
+    }
+}
+
 #[test]
 fn elastic_stiffness_matches_sweep_and_finite_differences() {
     let m = prism(50.0, 50.0, 50.0, 5);

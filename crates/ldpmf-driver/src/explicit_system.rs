@@ -661,9 +661,8 @@ impl ExplicitSystemSolver {
         let (c_old, c_new) = (1.0 - 0.5 * c * dt, 1.0 / (1.0 + 0.5 * c * dt));
         let lambda_n = self.history.value(self.time);
         let lambda_next = self.history.value(self.time + dt);
-        let reaction = sys.trial_residual(&self.q, lambda_n, &mut self.residual)?;
-        // Nothing reads the facets' trial states before the next step's sweep rewrites them.
-        sys.model.commit_discarding_trial();
+        // Nothing reads the facets' trial states before the next step: the sweep commits.
+        let reaction = sys.committing_residual(&self.q, lambda_n, &mut self.residual)?;
         // Accelerations a = −M⁻¹ r.
         for ((a, r), im) in self
             .accel

@@ -159,8 +159,6 @@ pub struct FacetStates {
     pub committed: Vec<FacetState>,
     /// State computed by the last trial sweep (equal to `committed` right after a commit).
     pub trial: Vec<FacetState>,
-    /// Energy dissipated from the committed to the trial state, per unit facet volume, MPa.
-    pub trial_dissipation: Vec<f64>,
 }
 
 impl FacetStates {
@@ -169,7 +167,6 @@ impl FacetStates {
         Self {
             committed: vec![FacetState::default(); n],
             trial: vec![FacetState::default(); n],
-            trial_dissipation: vec![0.0; n],
         }
     }
 }

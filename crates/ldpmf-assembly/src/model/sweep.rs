@@ -108,6 +108,19 @@ impl Model {
     /// [`ModelError::FiberLaw`] for the lowest failing crossing (lowest facet); `out` is then
     /// not written.
     pub fn trial_forces(&mut self, u: &[NodeDofs], out: &mut [NodeLoad]) -> Result<(), ModelError> {
+        self.sweep(u, out, false)
+    }
+
+    /// The sweep of [`Model::trial_forces`]. `in_place`: the new facet states are written over
+    /// the committed ones (the explicit solvers' [`Model::internal_forces`]: a state is read
+    /// and written in the same place, so its cache line is not fetched a second time for the
+    /// write, docs/performance.md); otherwise into the trial states.
+    fn sweep(
+        &mut self,
+        u: &[NodeDofs],
+        out: &mut [NodeLoad],
+        in_place: bool,
+    ) -> Result<(), ModelError> {
         self.check_lengths(u, out)?;
         // 1. Per tetrahedron: its volumetric strain (finite, as the VUEL; tetrahedron.rs), then
         //    its 12 facets (law, loads), their loads summed on its four nodes.
@@ -115,17 +128,20 @@ impl Model {
         let fa = &self.facets;
         let tets = &self.tets;
         let tet_nodes = &self.tet_nodes;
-        let committed = &self.states.committed;
+        let (target, committed): (&mut [FacetState], Option<&[FacetState]>) = if in_place {
+            (&mut self.states.committed, None)
+        } else {
+            (&mut self.states.trial, Some(&self.states.committed))
+        };
         (
-            self.states.trial.par_chunks_mut(FACETS_PER_TET),
-            self.states.trial_dissipation.par_chunks_mut(FACETS_PER_TET),
+            target.par_chunks_mut(FACETS_PER_TET),
             self.buffers.tet_loads.par_iter_mut(),
             self.buffers.eps_v.par_iter_mut(),
         )
             .into_par_iter()
             .with_min_len(TET_CHUNK)
             .enumerate()
-            .for_each(|(t, (trial, diss, loads, e))| {
+            .for_each(|(t, (trial, loads, e))| {
                 let q: [&NodeDofs; 4] = tet_nodes[t].map(|n| &u[n as usize]);
                 *e = tets[t].volumetric_strain(&q.map(|d| d.u));
                 let first = FACETS_PER_TET * t;
@@ -136,15 +152,13 @@ impl Model {
                 // one pass with the branches inline (docs/performance.md).
                 let mut inelastic = 0u32;
                 let mut strains = [FacetStrain::ZERO; FACETS_PER_TET];
-                for (k, (trial, diss)) in trial.iter_mut().zip(diss.iter_mut()).enumerate() {
+                for (k, trial) in trial.iter_mut().enumerate() {
                     let f = first + k;
                     let [ci, cj] = fa.corners[f].map(usize::from);
                     let eps = fa.kinematics[f].strain(q[ci], q[cj]);
-                    match elastic_line_update(params, &fa.constants[f], &committed[f], eps) {
-                        Some(up) => {
-                            *trial = up.state;
-                            *diss = 0.0;
-                        }
+                    let old = committed.map_or(&*trial, |c| &c[f]);
+                    match elastic_line_update(params, &fa.constants[f], old, eps) {
+                        Some(up) => *trial = up.state,
                         None => {
                             inelastic |= 1 << k;
                             strains[k] = eps;
@@ -155,10 +169,9 @@ impl Model {
                     let k = inelastic.trailing_zeros() as usize;
                     inelastic &= inelastic - 1;
                     let f = first + k;
-                    let up =
-                        branches_response(params, &fa.constants[f], &committed[f], strains[k], *e);
+                    let old = committed.map_or(&trial[k], |c| &c[f]);
+                    let up = branches_response(params, &fa.constants[f], old, strains[k], *e);
                     trial[k] = up.state;
-                    diss[k] = up.dissipation;
                 }
                 let mut acc = [NodeLoad::ZERO; 4];
                 for (k, trial) in trial.iter().enumerate() {
@@ -171,7 +184,12 @@ impl Model {
         // 2. Fibers (formulation.md §4.4): crossings, then the bridging loads of the crossed
         //    facets added to their tetrahedra in ascending facet order.
         if let Some(fibers) = self.fibers.as_mut() {
-            fibers.trial_sweep(params, fa, &self.states.trial)?;
+            let facet_states = if in_place {
+                &self.states.committed
+            } else {
+                &self.states.trial
+            };
+            fibers.trial_sweep(params, fa, facet_states)?;
             for (&f, l) in fibers.bridging_loads() {
                 add_facet_loads(
                     &mut self.buffers.tet_loads[FacetArrays::tet_of(f)],
@@ -195,44 +213,40 @@ impl Model {
         }
     }
 
-    /// Energy dissipated by the last trial relative to the committed state, Σ A ℓ ΔD, N mm
-    /// (sequential sum: thread-independent), fibers included
-    /// ([`super::FiberBridging::trial_dissipation`]).
+    /// Energy dissipated by the last trial relative to the committed state, Σ A ℓ (D_trial −
+    /// D_committed), N mm (sequential sum: thread-independent), fibers included
+    /// ([`super::FiberBridging::trial_dissipation`]). Meaningful after [`Model::trial_forces`];
+    /// after [`Model::internal_forces`] the facets' trial states are stale.
     pub fn trial_dissipation(&self) -> f64 {
-        let matrix: f64 = self
-            .states
-            .trial_dissipation
+        let s = &self.states;
+        let matrix: f64 = s
+            .trial
             .iter()
+            .zip(&s.committed)
             .zip(&self.facets.volume)
-            .map(|(d, v)| d * v)
+            .map(|((t, c), v)| (t.dissipated - c.dissipated) * v)
             .sum();
         matrix + self.fibers.as_ref().map_or(0.0, |f| f.trial_dissipation())
     }
 
-    /// Internal forces at `u` and commit (the explicit solver's call): [`Model::trial_forces`]
-    /// then [`Model::commit`].
+    /// Internal forces at `u` and commit (the explicit solvers' call): the result of
+    /// [`Model::trial_forces`] then [`Model::commit`], with the new facet states written over
+    /// the committed ones in the sweep (no trial copy; docs/performance.md, "Facet states
+    /// updated in place"). Afterwards the facets' trial states hold stale values until the next
+    /// [`Model::trial_forces`], which overwrites every one of them: use [`Model::commit`]'s
+    /// path when anything reads the trial states (secant or tangent moduli). The fiber
+    /// crossings are committed in full (trial = committed after it), so that
+    /// [`Model::add_fiber_secant_moduli`] always sees the committed crossings. On an error
+    /// (a fiber-law failure) the facet states are already the new ones: the run cannot go on.
     pub fn internal_forces(
         &mut self,
         u: &[NodeDofs],
         out: &mut [NodeLoad],
     ) -> Result<(), ModelError> {
-        self.trial_forces(u, out)?;
-        self.commit_discarding_trial();
-        Ok(())
-    }
-
-    /// Accepts the last trial without restoring the facets' trial states: afterwards they hold
-    /// stale values until the next [`Model::trial_forces`], which overwrites every one of them
-    /// (the explicit solvers' commit: it saves copying every facet state once per step, 8 %
-    /// of an explicit TPB step, docs/performance.md). Use [`Model::commit`] when anything
-    /// reads the trial states (secant or tangent moduli) before the next trial. The fiber
-    /// crossings are committed in full (trial = committed after it), so that
-    /// [`Model::add_fiber_secant_moduli`] always sees the committed crossings after a commit;
-    /// they are few, the copy costs nothing measurable.
-    pub fn commit_discarding_trial(&mut self) {
-        std::mem::swap(&mut self.states.committed, &mut self.states.trial);
+        self.sweep(u, out, true)?;
         if let Some(f) = self.fibers.as_mut() {
             f.commit();
         }
+        Ok(())
     }
 }

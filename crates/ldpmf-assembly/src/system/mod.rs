@@ -463,6 +463,27 @@ impl StructuralSystem {
         lambda: f64,
         residual: &mut [f64],
     ) -> Result<f64, SystemError> {
+        self.residual_at(q, lambda, residual, false)
+    }
+
+    /// [`StructuralSystem::trial_residual`], then the facet states committed (the explicit
+    /// solvers' call, [`Model::internal_forces`]: the facets' trial states are stale afterwards).
+    pub fn committing_residual(
+        &mut self,
+        q: &[f64],
+        lambda: f64,
+        residual: &mut [f64],
+    ) -> Result<f64, SystemError> {
+        self.residual_at(q, lambda, residual, true)
+    }
+
+    fn residual_at(
+        &mut self,
+        q: &[f64],
+        lambda: f64,
+        residual: &mut [f64],
+        commit: bool,
+    ) -> Result<f64, SystemError> {
         self.check_len("unknowns q", q.len(), self.map.n_q)?;
         self.check_len("residual", residual.len(), self.map.n_q)?;
         self.map.apply(q, lambda, &mut self.buffers.z);
@@ -473,7 +494,11 @@ impl StructuralSystem {
             u.u = Vector3::new(z[0], z[1], z[2]);
             u.theta = Vector3::new(z[3], z[4], z[5]);
         }
-        self.model.trial_forces(&b.u_ldpm, &mut b.f_ldpm)?;
+        if commit {
+            self.model.internal_forces(&b.u_ldpm, &mut b.f_ldpm)?;
+        } else {
+            self.model.trial_forces(&b.u_ldpm, &mut b.f_ldpm)?;
+        }
         for (n, f) in b.f_ldpm.iter().enumerate() {
             let o = &mut b.fz[6 * n..6 * n + 6];
             o[0] = f.force.x;
