@@ -285,7 +285,10 @@ pub fn run(args: Args) -> crate::XResult {
             y_label: yl.into(),
             series,
         };
-        plot_to(&chart, args.docs_file(&format!("crosscode-{}.png", test.dir())));
+        plot_to(
+            &chart,
+            args.docs_file(&format!("crosscode-{}.png", test.dir())),
+        );
         let ours_end = ours.iter().map(|p| p.0).fold(0.0, f64::max);
         match test {
             TestName::UniaxialStrain => {

@@ -51,7 +51,10 @@ fn internal_forces_in_place_equals_trial_then_commit() {
     let mut in_place = model_of(&m, crosscode_params());
     let mut two_arrays = in_place.clone();
     let mut f = vec![NodeLoad::ZERO; in_place.n_nodes()];
-    for (step, s) in [1e-6, 0.02, 0.05, 0.08, 0.03, -0.02, 0.09].into_iter().enumerate() {
+    for (step, s) in [1e-6, 0.02, 0.05, 0.08, 0.03, -0.02, 0.09]
+        .into_iter()
+        .enumerate()
+    {
         let u = field(&in_place, s);
         in_place.internal_forces(&u, &mut f).expect("sweep");
         let g = forces(&mut two_arrays, &u);
