@@ -214,6 +214,43 @@ fn benches<M: Measurement>(c: &mut Criterion<M>, group: &str) {
         )
     });
     run(c, group, "tension_mixed_softening", &p, &m);
+    // Tension, mixed mode, cracked and then closing and reopening inside the softened envelope
+    // (most cracked facets of a beam once the crack localizes): 200 steps out, 40 back, and
+    // the benchmarked increment reopens.
+    let mut u = batch(&p, 200, |r| {
+        let (a, b) = (r.next() - 0.5, r.next() - 0.5);
+        (
+            FacetStrain::new(peak * 0.01, peak * 0.01 * a, peak * 0.01 * b),
+            0.0,
+        )
+    });
+    for i in 0..BATCH {
+        let back = FacetStrain::new(-u.increments[i].n, -u.increments[i].m, -u.increments[i].l);
+        for _ in 0..40 {
+            u.states[i] = update(&p, &u.constants[i], &u.states[i], back, 0.0).state;
+        }
+    }
+    run(c, group, "tension_mixed_reloading", &p, &u);
+    // The two above mixed at random, facet by facet (in a cracking beam about half of the
+    // softened facets in tension are on the boundary, docs/design/matrix-law.md decision 15):
+    // the branch between them cannot be predicted.
+    let mut h = batch(&p, 200, |r| {
+        let (a, b) = (r.next() - 0.5, r.next() - 0.5);
+        (
+            FacetStrain::new(peak * 0.01, peak * 0.01 * a, peak * 0.01 * b),
+            0.0,
+        )
+    });
+    let mut coin = Xs(0x2545_F491_4F6C_DD1D);
+    for i in 0..BATCH {
+        if coin.next() < 0.5 {
+            let back = FacetStrain::new(-h.increments[i].n, -h.increments[i].m, -h.increments[i].l);
+            for _ in 0..40 {
+                h.states[i] = update(&p, &h.constants[i], &h.states[i], back, 0.0).state;
+            }
+        }
+    }
+    run(c, group, "tension_mixed_half_reloading", &p, &h);
     // Compression beyond the pore-collapse stress with volumetric compaction and shear.
     let eps_c0 = p.sigma_c0 / p.e0;
     let k = batch(&p, 200, |r| {

@@ -27,6 +27,9 @@ use super::state::{FacetState, FacetStrain, FacetStress, FacetUpdate};
 ///   gets sigma = diag(E0, E_T, E_T) eps in total form and no dissipation: what the branches
 ///   above give in exact arithmetic, without their square roots (most facets of a specimen,
 ///   most of the time).
+/// * A softened facet in tension whose elastic trial lies below a cheap lower bound of its
+///   boundary (unloading or reloading inside the envelope) skips the boundary's `asin`,
+///   `powf` and `exp`, with the same bits (docs/design/matrix-law.md, decision 15).
 #[inline]
 pub fn update(
     params: &MatrixParams,
@@ -267,7 +270,7 @@ fn update_single(
     let inv_e0 = 1.0 / e0;
     let inv_alpha = 1.0 / alpha;
     let (stress, dissipation) = if tension {
-        tension_shear(
+        tension_shear::<true>(
             params,
             c,
             state,
@@ -348,9 +351,13 @@ pub fn tensile_strength_at(c: &FacetConstants, sin_w: f64, cos2_w: f64) -> f64 {
 /// is taken as asin(sin w) for omega <= pi/4 and pi/2 - asin(cos w) above, sin w = eps_N/chi,
 /// cos w = sqrt(alpha) eps_T/chi (exact identities; each asin argument is <= 1/sqrt(2), where
 /// asin is well conditioned).
+///
+/// With `BOUNDARY_LOWER_BOUND` (always, but in the test that checks it), a softened facet whose
+/// elastic trial lies below [`softened_boundary_lower_bound`] skips the boundary's `asin`, `powf` and `exp`:
+/// the boundary cannot bind there, so the result is the same to the bit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn tension_shear(
+fn tension_shear<const BOUNDARY_LOWER_BOUND: bool>(
     params: &MatrixParams,
     c: &FacetConstants,
     state: &FacetState,
@@ -393,10 +400,25 @@ fn tension_shear(
         (s0, g * inv_chi * (0.5 * c.inv_sigma_t()))
     };
 
+    let old = &state.stress;
+    let s_t2 = old.m * old.m + old.l * old.l;
+    let sigma_old2 = old.n * old.n + s_t2 * inv_alpha;
+    let sigma_old = sigma_old2.sqrt();
+    let trial = (sigma_old + e0 * (chi - chi_old)).max(0.0);
+
     // Boundary sigma_bt = s0 exp(-H0 <chi_max - s0/E0> / s0).
     let excess = chi_max - s0 * inv_e0;
     let mut bound = if excess <= 0.0 {
         s0
+    } else if BOUNDARY_LOWER_BOUND
+        && params.k_t == 0.0
+        && trial <= softened_boundary_lower_bound(params, c, s0, inv_s0, excess, inv_alpha)
+    {
+        // min(sigma_bt, trial) = trial: the boundary is not needed (k_t = 0: no unloading
+        // rule reads it).
+        #[cfg(test)]
+        tests::LOWER_BOUND_TAKEN.with(|n| n.set(n.get() + 1));
+        trial
     } else {
         // (2 omega / pi)^n_t with omega in (0, pi/2].
         let h_s_alpha = params.r_s * e0 * inv_alpha;
@@ -417,11 +439,7 @@ fn tension_shear(
     if params.k_t > 0.0 && chi <= params.k_t * (chi_max - bound * inv_e0) {
         bound = 0.0;
     }
-    let old = &state.stress;
-    let s_t2 = old.m * old.m + old.l * old.l;
-    let sigma_old2 = old.n * old.n + s_t2 * inv_alpha;
-    let sigma_old = sigma_old2.sqrt();
-    let sigma = bound.min((sigma_old + e0 * (chi - chi_old)).max(0.0));
+    let sigma = bound.min(trial);
     let f = sigma * inv_chi;
     // Dissipation (formulation §3.5): `trapezoidal_dissipation` expanded as
     // 0.5 (s + s_old).d eps - 0.5 (s.s/E - s_old.s_old/E), E = (E0, E_T, E_T), and written for
@@ -435,6 +453,35 @@ fn tension_shear(
         FacetStress::new(f * eps_n, alpha * f * strain.m, alpha * f * strain.l),
         dissipation,
     )
+}
+
+/// A lower bound of the softened tensile boundary sigma_bt = s0 exp(-H0 excess / s0), MPa, for
+/// `excess` = chi_max - s0/E0 > 0, that needs no `asin`, `powf` or `exp`
+/// (docs/design/matrix-law.md, decision 15):
+///
+/// * H0 = H_s/alpha + (H_t - H_s/alpha) (2 omega/pi)^n_t lies between H_s/alpha and H_t (the
+///   weight is in [0, 1]), so H0 <= H_max = max(H_t, H_s/alpha) and x = H_max excess / s0 >= the
+///   exponent's argument;
+/// * (1 - x/8)^8 <= exp(-x) for 0 <= x <= 8 (8 ln(1 - x/8) <= -x), and 0 beyond;
+/// * the factor 1 - 1e-12 covers the round-off of both sides (a few tens of ulps at most, the
+///   exponent's argument being below 8 wherever the bound is not 0), so the computed bound is
+///   below the computed boundary.
+///
+/// A trial stress at or below it is therefore below sigma_bt, and min(sigma_bt, trial) = trial.
+#[inline(always)]
+fn softened_boundary_lower_bound(
+    params: &MatrixParams,
+    c: &FacetConstants,
+    s0: f64,
+    inv_s0: f64,
+    excess: f64,
+    inv_alpha: f64,
+) -> f64 {
+    let h_max = c.h_t().max(params.r_s * params.e0 * inv_alpha);
+    let y = (1.0 - 0.125 * h_max * excess * inv_s0).max(0.0);
+    let y2 = y * y;
+    let y4 = y2 * y2;
+    s0 * (y4 * y4) * (1.0 - 1e-12)
 }
 
 /// Compression-friction branch, eps_N <= 0 (formulation §3.3). Returns the new stresses and
@@ -678,6 +725,111 @@ mod tests {
         assert!(elastic_line_update(&p, &c, &FacetState::default(), d).is_none());
     }
 
+    thread_local! {
+        /// Increments that took the lower bound of the softened boundary in [`tension_shear`] (this thread).
+        pub(super) static LOWER_BOUND_TAKEN: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    /// The tension-shear branch with and without the lower-bound test, for the increment `d`
+    /// from `s` (both ends open), as [`update_single`] calls it.
+    fn tension_with_and_without_lower_bound(
+        p: &MatrixParams,
+        c: &FacetConstants,
+        s: &FacetState,
+        d: FacetStrain,
+    ) -> ((FacetStress, f64), (FacetStress, f64)) {
+        let strain = s.strain + d;
+        let eps_t2 = strain.m * strain.m + strain.l * strain.l;
+        let eps_n_max = s.eps_n_max.max(strain.n);
+        let eps_t_max_sq = s.eps_t_max_sq.max(eps_t2);
+        let (inv_e0, inv_alpha) = (1.0 / p.e0, 1.0 / p.alpha);
+        let with = tension_shear::<true>(
+            p,
+            c,
+            s,
+            &strain,
+            d,
+            eps_t2,
+            eps_n_max,
+            eps_t_max_sq,
+            inv_e0,
+            inv_alpha,
+        );
+        let without = tension_shear::<false>(
+            p,
+            c,
+            s,
+            &strain,
+            d,
+            eps_t2,
+            eps_n_max,
+            eps_t_max_sq,
+            inv_e0,
+            inv_alpha,
+        );
+        (with, without)
+    }
+
+    /// The bits of a branch's stresses and dissipation.
+    fn bits(x: (FacetStress, f64)) -> [u64; 4] {
+        [
+            x.0.n.to_bits(),
+            x.0.m.to_bits(),
+            x.0.l.to_bits(),
+            x.1.to_bits(),
+        ]
+    }
+
+    /// A facet cracked in mixed mode, then unloaded and reloaded inside its softened envelope,
+    /// passes the lower-bound test (no boundary evaluated) on the unloading and reloading
+    /// increments, and the results are the branches' to the bit; on the boundary it does not.
+    #[test]
+    fn boundary_lower_bound_unloading_and_reloading_inside_the_envelope_same_bits() {
+        let p = paper();
+        let c = FacetConstants::new(&p, 10.0);
+        let e_lim = c.sigma_t() / p.e0;
+        // Up to 3 e_lim in opening and 1.5 e_lim in shear, down to 1 e_lim, back to 2.5 e_lim.
+        let mut path = Vec::new();
+        for k in 1..=60 {
+            let t = k as f64 / 60.0;
+            path.push([3.0 * e_lim * t, 1.5 * e_lim * t, 0.0]);
+        }
+        for k in 1..=40 {
+            let t = 1.0 - 0.66 * k as f64 / 40.0;
+            path.push([3.0 * e_lim * t, 1.5 * e_lim * t, 0.2 * e_lim * (1.0 - t)]);
+        }
+        for k in 1..=30 {
+            let t = 0.34 + 0.5 * k as f64 / 30.0;
+            path.push([3.0 * e_lim * t, 1.5 * e_lim * t, 0.1 * e_lim]);
+        }
+        LOWER_BOUND_TAKEN.with(|n| n.set(0));
+        let mut s = FacetState::default();
+        let mut taken_on_loading = 0;
+        for (k, e) in path.iter().enumerate() {
+            let d = FacetStrain::new(e[0] - s.strain.n, e[1] - s.strain.m, e[2] - s.strain.l);
+            if s.strain.n > EPS_N_ZERO {
+                let before = LOWER_BOUND_TAKEN.with(|n| n.get());
+                let (with, without) = tension_with_and_without_lower_bound(&p, &c, &s, d);
+                assert_eq!(
+                    bits(with),
+                    bits(without),
+                    "increment {k}: {with:?}, {without:?}"
+                );
+                if k < 60 && LOWER_BOUND_TAKEN.with(|n| n.get()) > before {
+                    taken_on_loading += 1;
+                }
+            }
+            s = update(&p, &c, &s, d, 0.0).state;
+        }
+        let taken = LOWER_BOUND_TAKEN.with(|n| n.get());
+        // The 40 unloading increments and the reloading ones below the envelope take it.
+        assert!(taken >= 40, "the lower bound was taken {taken} times");
+        // Loading past the strength stays on the boundary: at most the increments before the
+        // strength is reached (no excess yet: those take neither).
+        assert_eq!(taken_on_loading, 0);
+        assert!(s.dissipated > 0.0);
+    }
+
     fn params_strategy() -> impl Strategy<Value = MatrixParams> {
         (
             1e4..6e4f64,
@@ -703,6 +855,32 @@ mod tests {
     }
 
     proptest! {
+        /// The lower-bound test changes no bit: along random open paths that crack in mixed
+        /// mode (up to 12 times the tensile limit strain), unload and reload, the tension-shear
+        /// branch gives the same stresses and dissipation with and without it.
+        #[test]
+        fn boundary_lower_bound_matches_the_boundary_to_the_bit(
+            p in params_strategy(),
+            length in 1.0..1000.0f64,
+            path in prop::collection::vec((0.01..12.0f64, -12.0..12.0f64, -12.0..12.0f64), 1..40),
+        ) {
+            let c = FacetConstants::new(&p, length);
+            let e_lim = c.sigma_t() / p.e0;
+            let mut s = FacetState::default();
+            for (n, m, l) in path {
+                let d = FacetStrain::new(
+                    n * e_lim - s.strain.n,
+                    m * e_lim - s.strain.m,
+                    l * e_lim - s.strain.l,
+                );
+                if s.strain.n > EPS_N_ZERO {
+                    let (with, without) = tension_with_and_without_lower_bound(&p, &c, &s, d);
+                    prop_assert_eq!(bits(with), bits(without), "from {:?} by {:?}", s, d);
+                }
+                s = update(&p, &c, &s, d, 0.0).state;
+            }
+        }
+
         /// Wherever the short cut applies, the branches of the law give the same stresses
         /// (to round-off: 1e-12 of the strength scale), the same history and a dissipation
         /// that is round-off; along random paths in and out of the elastic domain (up to 1.3
