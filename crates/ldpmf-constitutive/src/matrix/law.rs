@@ -726,48 +726,49 @@ mod tests {
     }
 
     thread_local! {
-        /// Increments that took the lower bound of the softened boundary in [`tension_shear`] (this thread).
+        /// Increments that took the lower bound of the softened boundary in [`tension_shear`]
+        /// (this thread).
         pub(super) static LOWER_BOUND_TAKEN: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
     }
 
-    /// The tension-shear branch with and without the lower-bound test, for the increment `d`
-    /// from `s` (both ends open), as [`update_single`] calls it.
+    /// The tension-shear branch for the increment `d` from `s` (both ends open), as
+    /// [`update_single`] calls it, with (`B`) or without the lower-bound test.
+    fn tension_branch<const B: bool>(
+        p: &MatrixParams,
+        c: &FacetConstants,
+        s: &FacetState,
+        d: FacetStrain,
+    ) -> (FacetStress, f64) {
+        let strain = s.strain + d;
+        let eps_t2 = strain.m * strain.m + strain.l * strain.l;
+        let eps_n_max = s.eps_n_max.max(strain.n);
+        let eps_t_max_sq = s.eps_t_max_sq.max(eps_t2);
+        let (inv_e0, inv_alpha) = (1.0 / p.e0, 1.0 / p.alpha);
+        tension_shear::<B>(
+            p,
+            c,
+            s,
+            &strain,
+            d,
+            eps_t2,
+            eps_n_max,
+            eps_t_max_sq,
+            inv_e0,
+            inv_alpha,
+        )
+    }
+
+    /// [`tension_branch`] with and without the lower-bound test.
     fn tension_with_and_without_lower_bound(
         p: &MatrixParams,
         c: &FacetConstants,
         s: &FacetState,
         d: FacetStrain,
     ) -> ((FacetStress, f64), (FacetStress, f64)) {
-        let strain = s.strain + d;
-        let eps_t2 = strain.m * strain.m + strain.l * strain.l;
-        let eps_n_max = s.eps_n_max.max(strain.n);
-        let eps_t_max_sq = s.eps_t_max_sq.max(eps_t2);
-        let (inv_e0, inv_alpha) = (1.0 / p.e0, 1.0 / p.alpha);
-        let with = tension_shear::<true>(
-            p,
-            c,
-            s,
-            &strain,
-            d,
-            eps_t2,
-            eps_n_max,
-            eps_t_max_sq,
-            inv_e0,
-            inv_alpha,
-        );
-        let without = tension_shear::<false>(
-            p,
-            c,
-            s,
-            &strain,
-            d,
-            eps_t2,
-            eps_n_max,
-            eps_t_max_sq,
-            inv_e0,
-            inv_alpha,
-        );
-        (with, without)
+        (
+            tension_branch::<true>(p, c, s, d),
+            tension_branch::<false>(p, c, s, d),
+        )
     }
 
     /// The bits of a branch's stresses and dissipation.
