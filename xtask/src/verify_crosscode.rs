@@ -66,6 +66,11 @@ pub struct Args {
     /// Quasi-static: acceptance tolerance of a stagnating step (the OAS deck accepts up to 0.1).
     #[arg(long, default_value_t = 5e-2)]
     pub qs_acceptance: f64,
+    /// Quasi-static: increment cap near the peak, as a fraction of the CMOD (the solver's
+    /// `peak_increment_ratio`; 0: off, as in scenarios by default). The default resolves the
+    /// TPB peak as steps of 0.004 mm do (docs/design/quasi-static.md, "Step size").
+    #[arg(long, default_value_t = 0.04)]
+    pub qs_peak_increment_ratio: f64,
     /// Quasi-static: largest CMOD increment, mm.
     #[arg(long, default_value_t = 0.02)]
     pub qs_max_increment: f64,
@@ -680,6 +685,7 @@ fn run_tpb_quasi_static(args: &Args, bench: &Benchmark) -> crate::XResult {
         target_mm: 3.0,
         initial_increment_mm: 0.002,
         max_increment_mm: args.qs_max_increment,
+        peak_increment_ratio: args.qs_peak_increment_ratio,
         min_increment_mm: 1e-4,
         tolerance: args.qs_tolerance,
         acceptance_tolerance: args.qs_acceptance,

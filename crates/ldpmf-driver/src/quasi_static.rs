@@ -179,6 +179,15 @@ pub struct QuasiStaticOptions {
     /// (an 800 mm panel crept 0.0026 mm in 73 steps, docs/design/quasi-static.md, "Step size").
     /// 0: off.
     pub steady_steps_to_grow: usize,
+    /// Near a load maximum ([`PeakZone`]; docs/design/quasi-static.md, "Step size") the
+    /// increment is kept at most this fraction of the control gauge's magnitude, so that the
+    /// peak and the start of the softening are resolved. With the growth rule alone the
+    /// cross-code TPB reached its peak in CMOD steps of 0.005–0.015 mm, and its peak load came
+    /// out 0.26 % lower than with steps of 0.004 mm; with 0.04 it is 0.02 % lower. 0 (the
+    /// default): off. Not on by default, because in the one EN 14651 SF-20 run made with 0.04
+    /// the tail then took another iteration path, 290 s against 118 s.
+    /// `cargo xtask verify crosscode --solver quasi-static` uses 0.04.
+    pub peak_increment_ratio: f64,
     /// The iteration matrix: algorithmic tangent (Newton, GMRES) or secant (CG).
     pub linearization: Linearization,
     /// GMRES restart length.
@@ -320,6 +329,51 @@ pub const DEFAULT_STEP_KRYLOV_BUDGET: usize = 2000;
 /// Default [`QuasiStaticOptions::steady_steps_to_grow`].
 pub const DEFAULT_STEADY_STEPS_TO_GROW: usize = 5;
 
+/// The load–control curve near its maximum, for [`QuasiStaticOptions::peak_increment_ratio`]:
+/// the last converged step is in the zone when its load is within [`PeakZone::LOAD_BAND`] of
+/// the largest load so far and its secant slope (load change over control change) has fallen
+/// below [`PeakZone::SLOPE_RATIO`] of the first step's. The rising, nearly linear branch and
+/// the softening tail are outside it.
+#[derive(Debug, Clone, Copy)]
+pub struct PeakZone {
+    first_slope: Option<f64>,
+    max_load: f64,
+    last: (f64, f64),
+}
+
+impl PeakZone {
+    /// Fraction of the largest load within which a step counts as near the peak.
+    pub const LOAD_BAND: f64 = 0.03;
+    /// Fraction of the first step's slope below which the curve counts as flattened.
+    pub const SLOPE_RATIO: f64 = 0.5;
+
+    /// At the start of a run: control value `tau` (mm), load `load` (N).
+    pub fn new(tau: f64, load: f64) -> Self {
+        Self {
+            first_slope: None,
+            max_load: load.abs(),
+            last: (tau, load.abs()),
+        }
+    }
+
+    /// Records a converged step; true when it lies in the zone.
+    pub fn accept(&mut self, tau: f64, load: f64) -> bool {
+        let load = load.abs();
+        let (tau0, load0) = self.last;
+        self.last = (tau, load);
+        self.max_load = self.max_load.max(load);
+        let d_tau = (tau - tau0).abs();
+        if !(d_tau > 0.0) {
+            return false;
+        }
+        let slope = (load - load0) / d_tau;
+        let first = *self.first_slope.get_or_insert(slope);
+        first > 0.0
+            && slope < Self::SLOPE_RATIO * first
+            && load >= (1.0 - Self::LOAD_BAND) * self.max_load
+    }
+}
+
 /// Converged steps beyond the crawl range a rescue holds before the user's options return.
 pub const RESCUE_SPAN_STEPS: usize = 5;
 
@@ -417,6 +471,7 @@ impl Default for QuasiStaticOptions {
             easy_iterations: 4,
             hard_iterations: 12,
             steady_steps_to_grow: DEFAULT_STEADY_STEPS_TO_GROW,
+            peak_increment_ratio: 0.0,
             linearization: Linearization::Tangent,
             gmres_restart: 40,
             line_search_steps: 3,
@@ -456,6 +511,20 @@ impl Default for QuasiStaticOptions {
 }
 
 impl QuasiStaticOptions {
+    /// The check of [`Self::peak_increment_ratio`], also run by the scenario's validation
+    /// before anything is generated: (field, value, fix) when it fails.
+    pub fn check_peak_increment_ratio(&self) -> Result<(), (&'static str, String, &'static str)> {
+        let r = self.peak_increment_ratio;
+        if r.is_finite() && (0.0..1.0).contains(&r) {
+            return Ok(());
+        }
+        Err((
+            "peak_increment_ratio",
+            r.to_string(),
+            "give a fraction in [0, 1) of the control value, e.g. 0.04 (0: no cap near the peak)",
+        ))
+    }
+
     /// Checks every field; the error names it and the fix.
     pub fn validate(&self, n_gauges: usize) -> Result<(), QuasiStaticError> {
         let bad = |field: &'static str, value: String, fix: &'static str| {
@@ -538,6 +607,9 @@ impl QuasiStaticOptions {
                 self.modulus_floor.to_string(),
                 "give a fraction in (0, 1), e.g. 1e-6",
             );
+        }
+        if let Err((field, value, fix)) = self.check_peak_increment_ratio() {
+            return bad(field, value, fix);
         }
         if !(self.bridge_viscosity.is_finite() && self.bridge_viscosity > 0.0) {
             return bad(
@@ -2162,6 +2234,7 @@ impl QuasiStaticSolver {
         let mut budget_start = self.stats.cg_iterations;
         // Converged steps in a row that left the increment as it was.
         let mut steady = 0usize;
+        let mut peak_zone = PeakZone::new(self.tau, self.reaction);
         while dir * (o.target_mm - self.tau) > 1e-12 * o.target_mm.abs() {
             if self.stats.steps >= o.max_steps {
                 break;
@@ -2250,6 +2323,10 @@ impl QuasiStaticSolver {
                             inc = grown;
                             steady = 0;
                         }
+                    }
+                    if peak_zone.accept(self.tau, self.reaction) && o.peak_increment_ratio > 0.0 {
+                        let cap = (o.peak_increment_ratio * self.tau.abs()).max(o.min_increment_mm);
+                        inc = inc.min(cap);
                     }
                     if o.crawl_attempts > 0 && crawl.0 >= o.crawl_attempts {
                         let (attempts, from) = crawl;
@@ -2352,6 +2429,41 @@ impl QuasiStaticSolver {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The peak zone of a load curve sampled like a quasi-static run: the nearly linear rise
+    /// is outside, the flattened top and the first softening steps inside, the tail outside.
+    #[test]
+    fn peak_zone_holds_the_flattened_top_and_not_the_rise_or_the_tail() {
+        // P(w) = 3600 (1 - (1 - w/0.1)^2) for w <= 0.1 mm, then a linear drop of 20 kN/mm.
+        let load = |w: f64| {
+            if w <= 0.1 {
+                3600.0 * (1.0 - (1.0 - w / 0.1).powi(2))
+            } else {
+                3600.0 - 20_000.0 * (w - 0.1)
+            }
+        };
+        let mut zone = PeakZone::new(0.0, 0.0);
+        let inside: Vec<(f64, bool)> = (1..=30)
+            .map(|k| {
+                let w = 0.005 * k as f64;
+                (w, zone.accept(w, load(w)))
+            })
+            .collect();
+        for &(w, is_in) in &inside {
+            // The secant slope falls below half the first one past w = 0.05 mm; the load is
+            // 3 % below the maximum past w = 0.1054 mm.
+            let expected = w > 0.0505 && w < 0.1054;
+            assert_eq!(is_in, expected, "w = {w} mm");
+        }
+        // A load of the other sign (a reaction read with its sign) gives the same zone.
+        let mut neg = PeakZone::new(0.0, 0.0);
+        let mirrored: Vec<bool> = (1..=30)
+            .map(|k| neg.accept(0.005 * k as f64, -load(0.005 * k as f64)))
+            .collect();
+        assert_eq!(mirrored, inside.iter().map(|x| x.1).collect::<Vec<_>>());
+        // A repeated control value (no advance) is never in the zone.
+        assert!(!zone.accept(0.15, load(0.15)));
+    }
     use crate::scenario::Scenario;
     use crate::setup::{BeamTest, build_beam};
     use ldpmf_constitutive::matrix::MatrixParams;

@@ -660,6 +660,13 @@ impl Scenario {
                             .into(),
                     ));
                 }
+                if let Err((f, v, fix)) = q.options.check_peak_increment_ratio() {
+                    return Err(field(
+                        &format!("solver.QuasiStatic.options.{f}"),
+                        v,
+                        fix.into(),
+                    ));
+                }
                 if let Err((f, v, fix)) = q.options.dynamic_bridge.validate() {
                     return Err(field(
                         &format!("solver.QuasiStatic.options.{f}"),

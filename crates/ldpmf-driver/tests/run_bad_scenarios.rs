@@ -77,6 +77,19 @@ fn run_bad_dynamic_bridge_rate_names_the_option() {
 }
 
 #[test]
+fn run_bad_peak_increment_ratio_names_the_option() {
+    let e = error_of("scenario_run_peak_increment_ratio.ron");
+    has(
+        &e,
+        &[
+            "solver.QuasiStatic.options.peak_increment_ratio",
+            "1.5",
+            "[0, 1)",
+        ],
+    );
+}
+
+#[test]
 fn run_bad_fibers_without_fiber_material() {
     let e = error_of("scenario_run_fibers_without_material.ron");
     has(&e, &["`fiber_material`", "None", "../fibers/sf.ron"]);
