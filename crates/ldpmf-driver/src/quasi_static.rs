@@ -363,7 +363,7 @@ impl PeakZone {
         self.last = (tau, load);
         self.max_load = self.max_load.max(load);
         let d_tau = (tau - tau0).abs();
-        if !(d_tau > 0.0) {
+        if d_tau.is_nan() || d_tau <= 0.0 {
             return false;
         }
         let slope = (load - load0) / d_tau;
