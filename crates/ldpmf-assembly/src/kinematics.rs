@@ -172,17 +172,24 @@ pub struct FacetGeometry {
     pub area: f64,
 }
 
-/// What the facet sweep needs of a facet's geometry, in the form it uses (136 bytes against
-/// [`FacetGeometry`]'s 160): the arms r_I = x_C − x_I and r_J = x_C − x_J, the frame, 1/ℓ and
-/// A. [`facet_strain`] and [`nodal_loads`] go through it, so both forms give the same bits.
+/// What the facet sweep needs of a facet's geometry, in the form it uses (112 bytes against
+/// [`FacetGeometry`]'s 160): the arms r_I = x_C − x_I and r_J = x_C − x_J, the frame's n and m,
+/// 1/ℓ and A. The third frame vector is l = n × m, rebuilt where it is used (six products, no
+/// memory traffic: the sweep is bound by memory, docs/performance.md, "A leaner facet
+/// layout"). Every facet of a model has l = n × m to the bit (the tessellation and
+/// `apply_frames` build it so; `FacetArrays::from_tessellation` checks it), so the sweep and
+/// [`facet_strain`] / [`nodal_loads`] on the facet's [`FacetGeometry`] give the same bits: both
+/// go through [`strain_in_frame`] and [`loads_in_frame`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FacetKinematics {
     /// x_C − x_I, mm.
     pub r_i: Vector3<f64>,
     /// x_C − x_J, mm.
     pub r_j: Vector3<f64>,
-    /// Local frame (n from I to J).
-    pub frame: FacetFrame,
+    /// Unit normal N (edge direction I → J).
+    pub n: Vector3<f64>,
+    /// First tangential unit vector M.
+    pub m: Vector3<f64>,
     /// 1/ℓ, 1/mm.
     pub inv_length: f64,
     /// Projected area A, mm².
@@ -195,7 +202,8 @@ impl From<&FacetGeometry> for FacetKinematics {
         Self {
             r_i: g.centroid - g.x_i,
             r_j: g.centroid - g.x_j,
-            frame: g.frame,
+            n: g.frame.n,
+            m: g.frame.m,
             inv_length: 1.0 / g.length,
             area: g.area,
         }
@@ -203,34 +211,79 @@ impl From<&FacetGeometry> for FacetKinematics {
 }
 
 impl FacetKinematics {
+    /// The facet's frame (n, m, l = n × m).
+    #[inline(always)]
+    pub fn frame(&self) -> FacetFrame {
+        FacetFrame {
+            n: self.n,
+            m: self.m,
+            l: self.n.cross(&self.m),
+        }
+    }
+
     /// Facet strains from the DOFs of its two nodes (formulation.md §2): ε = (n, m, l)ᵀ [[u_C]]
     /// / ℓ with [[u_C]] = u_J + θ_J × r_J − u_I − θ_I × r_I.
     #[inline]
     pub fn strain(&self, q_i: &NodeDofs, q_j: &NodeDofs) -> FacetStrain {
-        let jump = (q_j.u + q_j.theta.cross(&self.r_j)) - (q_i.u + q_i.theta.cross(&self.r_i));
-        let (n, m, l) = self.frame.project(&jump);
-        FacetStrain {
-            n: n * self.inv_length,
-            m: m * self.inv_length,
-            l: l * self.inv_length,
-        }
+        strain_in_frame(
+            &self.frame(),
+            &self.r_i,
+            &self.r_j,
+            self.inv_length,
+            q_i,
+            q_j,
+        )
     }
 
     /// The facet's loads on its nodes for the stresses `stress`, MPa (formulation.md §2): node J
     /// gets A t and r_J × A t, node I −A t and −r_I × A t.
     #[inline]
     pub fn nodal_loads(&self, stress: &FacetStress) -> FacetNodalLoads {
-        let f = traction(&self.frame, stress) * self.area;
-        FacetNodalLoads {
-            node_i: NodeLoad {
-                force: -f,
-                moment: -self.r_i.cross(&f),
-            },
-            node_j: NodeLoad {
-                force: f,
-                moment: self.r_j.cross(&f),
-            },
-        }
+        loads_in_frame(&self.frame(), &self.r_i, &self.r_j, self.area, stress)
+    }
+}
+
+/// Facet strains in the frame `frame` (formulation.md §2): ε = (n, m, l)ᵀ [[u_C]] / ℓ with
+/// [[u_C]] = u_J + θ_J × r_J − u_I − θ_I × r_I; `inv_length` = 1/ℓ (1/mm), arms in mm.
+#[inline(always)]
+pub fn strain_in_frame(
+    frame: &FacetFrame,
+    r_i: &Vector3<f64>,
+    r_j: &Vector3<f64>,
+    inv_length: f64,
+    q_i: &NodeDofs,
+    q_j: &NodeDofs,
+) -> FacetStrain {
+    let jump = (q_j.u + q_j.theta.cross(r_j)) - (q_i.u + q_i.theta.cross(r_i));
+    let (n, m, l) = frame.project(&jump);
+    FacetStrain {
+        n: n * inv_length,
+        m: m * inv_length,
+        l: l * inv_length,
+    }
+}
+
+/// A facet's loads on its two nodes for the stresses `stress` (MPa) in the frame `frame`, area
+/// `area` (mm²), arms in mm (formulation.md §2): node J gets A t and r_J × A t, node I −A t and
+/// −r_I × A t.
+#[inline(always)]
+pub fn loads_in_frame(
+    frame: &FacetFrame,
+    r_i: &Vector3<f64>,
+    r_j: &Vector3<f64>,
+    area: f64,
+    stress: &FacetStress,
+) -> FacetNodalLoads {
+    let f = traction(frame, stress) * area;
+    FacetNodalLoads {
+        node_i: NodeLoad {
+            force: -f,
+            moment: -r_i.cross(&f),
+        },
+        node_j: NodeLoad {
+            force: f,
+            moment: r_j.cross(&f),
+        },
     }
 }
 
@@ -291,7 +344,15 @@ pub fn strain_from_jump(frame: &FacetFrame, length: f64, jump: &Vector3<f64>) ->
 /// Facet strains from the DOFs of its two nodes (formulation.md §2).
 #[inline]
 pub fn facet_strain(geometry: &FacetGeometry, q_i: &NodeDofs, q_j: &NodeDofs) -> FacetStrain {
-    FacetKinematics::from(geometry).strain(q_i, q_j)
+    let g = geometry;
+    strain_in_frame(
+        &g.frame,
+        &(g.centroid - g.x_i),
+        &(g.centroid - g.x_j),
+        1.0 / g.length,
+        q_i,
+        q_j,
+    )
 }
 
 /// Traction vector t = σ_N n + σ_M m + σ_L l in global axes, MPa (formulation.md §2).
@@ -315,7 +376,14 @@ pub struct FacetNodalLoads {
 /// (formulation.md §2; `geometry.area` is the projected area, as in the VUEL).
 #[inline]
 pub fn nodal_loads(geometry: &FacetGeometry, stress: &FacetStress) -> FacetNodalLoads {
-    FacetKinematics::from(geometry).nodal_loads(stress)
+    let g = geometry;
+    loads_in_frame(
+        &g.frame,
+        &(g.centroid - g.x_i),
+        &(g.centroid - g.x_j),
+        g.area,
+        stress,
+    )
 }
 
 /// The strain–displacement matrix of a facet, ε = B_I q_I + B_J q_J (formulation.md §2):

@@ -250,3 +250,33 @@ fn facets_out_of_tetrahedron_order_are_an_error() {
         "{msg}"
     );
 }
+
+/// The sweep rebuilds a facet's l as n × m (`FacetKinematics`): a frame whose l is anything
+/// else (here the left-handed −n × m) is an error naming the facet and the fix, not a silent
+/// change of sign of the L components.
+#[test]
+fn facet_frame_not_right_handed_is_an_error() {
+    use ldpmf_assembly::model::{Model, ModelError};
+    let m = prism(40.0, 40.0, 40.0, 2);
+    let nodes: Vec<_> = m.nodes.iter().map(|n| n.position).collect();
+    let mut facets = m.facets.clone();
+    facets[5].l = -facets[5].l;
+    let e = Model::new(&nodes, &m.tetrahedra, &facets, crosscode_params()).unwrap_err();
+    match &e {
+        ModelError::FacetFrame { facet, difference } => {
+            assert_eq!(*facet, 5);
+            assert!(*difference > 0.5, "{difference}");
+        }
+        other => panic!("expected FacetFrame, got {other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("model facet 5") && msg.contains("apply_frames"),
+        "{msg}"
+    );
+    // The tessellation's own frames pass, and the facet arrays keep its n and m.
+    let model = Model::new(&nodes, &m.tetrahedra, &m.facets, crosscode_params()).expect("model");
+    let k = &model.facets.kinematics[5];
+    assert_eq!((k.n, k.m), (m.facets[5].n, m.facets[5].m));
+    assert_eq!(k.frame().l, m.facets[5].l);
+}

@@ -9,7 +9,7 @@
 //! offsets into a crossing array) next to these vectors; the sweep in `sweep.rs` is written so
 //! that the facet's traction can take the bridging term at that point.
 
-use ldpmf_constitutive::matrix::{FacetConstants, FacetState, MatrixParams};
+use ldpmf_constitutive::matrix::{ElasticLimit, FacetConstants, FacetState, MatrixParams};
 use ldpmf_geometry::tessellation::Facet;
 use nalgebra::Point3;
 
@@ -47,6 +47,10 @@ pub struct FacetArrays {
     pub volume: Vec<f64>,
     /// Length-dependent constants of the matrix law (formulation.md §3.2).
     pub constants: Vec<FacetConstants>,
+    /// What the law's elastic-line short cut needs of `constants` (8 bytes per facet; the
+    /// sweep reads only these for the facets on the elastic line): built from `constants` by
+    /// [`FacetArrays::from_tessellation`]: edit neither afterwards.
+    pub elastic_limit: Vec<ElasticLimit>,
 }
 
 impl FacetArrays {
@@ -94,6 +98,7 @@ impl FacetArrays {
             kinematics: Vec::with_capacity(n),
             volume: Vec::with_capacity(n),
             constants: Vec::with_capacity(n),
+            elastic_limit: Vec::with_capacity(n),
         };
         for (k, f) in facets.iter().enumerate() {
             if f.i >= nodes.len() || f.j >= nodes.len() || f.tet >= n_tets {
@@ -128,6 +133,13 @@ impl FacetArrays {
                     area: f.projected_area,
                 });
             }
+            let rebuilt = f.n.cross(&f.m);
+            if rebuilt != f.l {
+                return Err(ModelError::FacetFrame {
+                    facet: k,
+                    difference: (rebuilt - f.l).amax(),
+                });
+            }
             out.node_i.push(f.i as u32);
             out.node_j.push(f.j as u32);
             out.corners.push(corners);
@@ -146,7 +158,10 @@ impl FacetArrays {
             out.kinematics
                 .push(FacetKinematics::from(&out.geometry[out.geometry.len() - 1]));
             out.volume.push(f.projected_area * f.length);
-            out.constants.push(FacetConstants::new(params, f.length));
+            let constants = FacetConstants::new(params, f.length);
+            out.constants.push(constants);
+            out.elastic_limit
+                .push(ElasticLimit::new(params, &constants));
         }
         Ok(out)
     }

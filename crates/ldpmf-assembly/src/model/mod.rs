@@ -131,6 +131,20 @@ pub enum ModelError {
         /// Projected area, mm².
         area: f64,
     },
+    /// A facet's frame is not right-handed to the bit: the sweep rebuilds l as n × m
+    /// (`FacetKinematics`), so l must be exactly that.
+    #[error(
+        "model facet {facet}: its frame's l differs from n × m by {difference:e} (largest \
+         component); the facet arrays rebuild l = n × m, so the tessellation's frames must be \
+         right-handed exactly: build the facets with `tessellate` and set tangential frames \
+         with `apply_frames`, which both set l = n × m"
+    )]
+    FacetFrame {
+        /// Facet.
+        facet: usize,
+        /// Largest |l − n × m| component.
+        difference: f64,
+    },
     /// Cell masses could not be computed.
     #[error("model masses: {0}")]
     Cell(#[from] CellError),

@@ -27,7 +27,8 @@
 //! crossings is parallel, allocation-free and costs nothing for facets without fibers.)
 
 use ldpmf_constitutive::matrix::{
-    FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, elastic_line_update, update,
+    FacetConstants, FacetState, FacetStrain, FacetUpdate, MatrixParams, elastic_line_update,
+    elastic_line_update_within, update,
 };
 use rayon::prelude::*;
 
@@ -157,7 +158,7 @@ impl Model {
                     let [ci, cj] = fa.corners[f].map(usize::from);
                     let eps = fa.kinematics[f].strain(q[ci], q[cj]);
                     let old = committed.map_or(&*trial, |c| &c[f]);
-                    match elastic_line_update(params, &fa.constants[f], old, eps) {
+                    match elastic_line_update_within(params, fa.elastic_limit[f], old, eps) {
                         Some(up) => *trial = up.state,
                         None => {
                             inelastic |= 1 << k;

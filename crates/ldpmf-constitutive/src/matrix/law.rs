@@ -186,6 +186,50 @@ pub fn elastic_line_update(
     state: &FacetState,
     strain: FacetStrain,
 ) -> Option<FacetUpdate> {
+    elastic_line_update_within(params, ElasticLimit::new(params, c), state, strain)
+}
+
+/// What the elastic-line short cut needs of a facet's [`FacetConstants`], in 8 bytes instead
+/// of 40: the facet's tensile strength sigma_t (MPa) when its parameters admit the short cut
+/// ([`elastic_short_cut_admitted`]), NaN when they do not (every comparison with NaN is false,
+/// so the short cut then declines). A sweep over many facets that keeps these in their own
+/// array streams 8 bytes per facet for the facets on the elastic line (most of them) and
+/// touches the constants only for the others (docs/performance.md, "A leaner facet layout").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticLimit {
+    /// sigma_t of the facet, MPa, or NaN when the short cut is not admitted.
+    sigma_t: f64,
+}
+
+impl ElasticLimit {
+    /// The limit of a facet with constants `c` under `params`.
+    #[inline]
+    pub fn new(params: &MatrixParams, c: &FacetConstants) -> Self {
+        let sigma_t = if elastic_short_cut_admitted(params, c) {
+            c.sigma_t()
+        } else {
+            f64::NAN
+        };
+        Self { sigma_t }
+    }
+
+    /// True when the facet's parameters admit the short cut.
+    #[inline]
+    pub fn admitted(self) -> bool {
+        !self.sigma_t.is_nan()
+    }
+}
+
+/// [`elastic_line_update`] from the facet's [`ElasticLimit`] instead of its constants: the same
+/// decisions and the same bits (the limit holds the sigma_t the test compares with, or NaN
+/// where the parameters do not admit the short cut).
+#[inline(always)]
+pub fn elastic_line_update_within(
+    params: &MatrixParams,
+    limit: ElasticLimit,
+    state: &FacetState,
+    strain: FacetStrain,
+) -> Option<FacetUpdate> {
     let e0 = params.e0;
     let (old, old_strain) = (&state.stress, &state.strain);
     // Decided first, with its own branch: a cracked, crushed or slipped facet is off the line
@@ -194,18 +238,19 @@ pub fn elastic_line_update(
         return None;
     }
     let e_t = params.alpha * e0;
-    let sigma_t = c.sigma_t();
+    let sigma_t = limit.sigma_t;
     let eps_t2 = strain.m * strain.m + strain.l * strain.l;
     let eps_n_max = state.eps_n_max.max(strain.n);
     let eps_t_max_sq = state.eps_t_max_sq.max(eps_t2);
     let chi_max2 = eps_n_max * eps_n_max + params.alpha * eps_t_max_sq;
     let lowest_n = state.strain.n.min(strain.n);
-    // `&`, not `&&`: the tests are cheap and almost always all true; one branch.
+    // `&`, not `&&`: the tests are cheap and almost always all true; one branch. A NaN limit
+    // (short cut not admitted) fails the first.
     let inside = (chi_max2 * e0 * e0 <= sigma_t * sigma_t)
         & (e0 * lowest_n >= -params.sigma_c0)
         & (old.m == e_t * old_strain.m)
         & (old.l == e_t * old_strain.l);
-    if !(inside & elastic_short_cut_admitted(params, c)) {
+    if !inside {
         return None;
     }
     Some(FacetUpdate {
@@ -719,10 +764,32 @@ mod tests {
         assert!(c.inv_ratio_sq() > 0.5);
         let d = FacetStrain::new(1e-6, 1e-6, 0.0);
         assert!(elastic_line_update(&p, &c, &FacetState::default(), d).is_none());
+        assert!(!ElasticLimit::new(&p, &c).admitted());
         let mut p = paper();
         p.mu_inf = 0.5;
         let c = FacetConstants::new(&p, 10.0);
         assert!(elastic_line_update(&p, &c, &FacetState::default(), d).is_none());
+        assert!(!ElasticLimit::new(&p, &c).admitted());
+    }
+
+    /// The limit of admitted parameters is the facet's own sigma_t (the sweep's 8-byte form
+    /// of the constants decides as they do), for short and long facets (the guard scaling).
+    #[test]
+    fn elastic_limit_holds_the_facet_tensile_strength() {
+        let p = paper();
+        for l in [0.5, 5.0, 50.0, 500.0] {
+            let c = FacetConstants::new(&p, l);
+            let limit = ElasticLimit::new(&p, &c);
+            assert!(limit.admitted(), "l = {l}");
+            assert_eq!(limit.sigma_t.to_bits(), c.sigma_t().to_bits(), "l = {l}");
+            let d = FacetStrain::new(0.5 * c.sigma_t() / p.e0, 0.0, 0.0);
+            let s = FacetState::default();
+            assert_eq!(
+                elastic_line_update_within(&p, limit, &s, d),
+                elastic_line_update(&p, &c, &s, d)
+            );
+            assert!(elastic_line_update_within(&p, limit, &s, d).is_some());
+        }
     }
 
     thread_local! {

@@ -34,8 +34,8 @@ mod state;
 pub use constants::{FacetConstants, LENGTH_GUARD};
 pub use error::MatrixParamsError;
 pub use law::{
-    ELASTIC_LINE_TOLERANCE, EPS_N_ZERO, compressive_boundary, elastic_line_update,
-    friction_boundary, on_elastic_line, tensile_strength_at, update,
+    ELASTIC_LINE_TOLERANCE, EPS_N_ZERO, ElasticLimit, compressive_boundary, elastic_line_update,
+    elastic_line_update_within, friction_boundary, on_elastic_line, tensile_strength_at, update,
 };
 pub use params::{DEFAULT_H_C1_RATIO, DEFAULT_KAPPA_C3, MatrixParams};
 pub use state::{FacetState, FacetStrain, FacetStress, FacetUpdate};
