@@ -174,9 +174,9 @@ pub struct FacetGeometry {
 
 /// What the facet sweep needs of a facet's geometry, in the form it uses (112 bytes against
 /// [`FacetGeometry`]'s 160): the arms r_I = x_C − x_I and r_J = x_C − x_J, the frame's n and m,
-/// 1/ℓ and A. The third frame vector is l = n × m, rebuilt where it is used (six products, no
-/// memory traffic: the sweep is bound by memory, docs/performance.md, "A leaner facet
-/// layout"). Every facet of a model has l = n × m to the bit (the tessellation and
+/// 1/ℓ and A. The third frame vector is l = n × m, rebuilt where it is used (six products and
+/// three differences instead of 24 bytes read per facet and sweep; docs/performance.md, "A
+/// leaner facet layout"). Every facet of a model has l = n × m to the bit (the tessellation and
 /// `apply_frames` build it so; `FacetArrays::from_tessellation` checks it), so the sweep and
 /// [`facet_strain`] / [`nodal_loads`] on the facet's [`FacetGeometry`] give the same bits: both
 /// go through [`strain_in_frame`] and [`loads_in_frame`].
