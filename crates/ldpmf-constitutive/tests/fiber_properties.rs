@@ -280,16 +280,20 @@ proptest! {
         let sides = [SideLaw::new(&l, g.l_short_mm()), SideLaw::new(&l, g.l_long_mm())];
         let energy = sides[0].dissipated_energy(&last.state.short) + sides[0].stored_energy(&last.state.short, last.slip_short_mm)
             + sides[1].dissipated_energy(&last.state.long) + sides[1].stored_energy(&last.state.long, last.slip_long_mm);
-        // Snap loss: the other side unloads from P_0 + P_c with slip v_snap, its hardening
-        // slip at that force: released - absorbed <= v_snap (P_c)^2 / (2 (P_0 + P_c)).
-        // Rigid bond, or a force beyond the long side's linear branch: both sides follow the
-        // same curve, v_snap = v_d(L_s). Elastic bond on the long side's linear branch
-        // (P = k_t v up to k_t v_t): v_snap = (P_0 + P_c) / k_t (the long bar's stretch).
+        // Snap loss: the long side unloads on its secant from P_A = P_0 + P_c, the short
+        // side's peak, at the slip v_snap where its own debonding branch carries P_A:
+        // released - absorbed <= v_snap (P_c)^2 / (2 P_A). That slip is the long side's, not
+        // v_d(L_s): with the elastic bond the debonding curve starts at v_c = P_c L_e/(E_f A_f),
+        // which grows with L_e, and on its linear branch v = P_A / k_t. Found by bisection of
+        // the long side's (increasing) debonding branch on [0, v_d(L_l)].
         let s0 = &sides[0];
-        let v_snap = match sides[1].elastic_branch() {
-            Some((v_t, k_t)) if s0.peak_force_n() < k_t * v_t => s0.peak_force_n() / k_t,
-            _ => s0.debond_slip_mm,
-        };
+        let p_a = s0.peak_force_n();
+        let (mut lo, mut hi) = (0.0, sides[1].debond_slip_mm);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if sides[1].debonding_force(mid) < p_a { lo = mid } else { hi = mid }
+        }
+        let v_snap = hi;
         let snap = v_snap * s0.initiation_force_n.powi(2) / (2.0 * s0.peak_force_n());
         // Trapezoid error: O(h^2) on smooth parts, <= peak h at each of the (at most three)
         // jumps (activation, full debonding, and the reload onto the envelope).
