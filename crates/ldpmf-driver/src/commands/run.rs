@@ -1,8 +1,8 @@
-//! `ldpmf run SCENARIO.ron [--seed N] [--out DIR] [--threads N]` (issue #7): generates the
-//! meso-structure, attaches the fibers, builds the test set-up (EN 14651 beam or round panel,
-//! `crate::setup`), runs the quasi-static solver (`crate::quasi_static`) or the explicit one
-//! (`crate::explicit_system`, `solver: Explicit(...)`; docs/design/explicit-run.md) and
-//! post-processes (`crate::postprocess`). Both solvers feed one record path (`Record`:
+//! `ldpmf run SCENARIO.ron [--seed N] [--out DIR] [--threads N] [--target-mm X]` (issue #7):
+//! generates the meso-structure, attaches the fibers, builds the test set-up (EN 14651 beam or
+//! round panel, `crate::setup`), runs the quasi-static solver (`crate::quasi_static`) or the
+//! explicit one (`crate::explicit_system`, `solver: Explicit(...)`; docs/design/explicit-run.md)
+//! and post-processes (`crate::postprocess`). Both solvers feed one record path (`Record`:
 //! load, gauges, energies and the solver's own columns) into the same outputs. Writes into
 //! DIR:
 //!
