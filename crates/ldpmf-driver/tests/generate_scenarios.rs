@@ -252,6 +252,30 @@ fn bad_scenarios_give_typed_errors() {
         )),
         "{e}"
     );
+    // Lengths in m instead of mm: refused before generation (else about 5e11 particles or 2e12
+    // fibers would be allocated), naming the field and the unit.
+    let e = bad("scenario_d0_in_metres.ron");
+    assert!(
+        invalid(
+            &e,
+            |g| matches!(g, GeometryError::TooLarge { field, .. } if field == "mix.grading.min_diameter_mm")
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("scenario_d0_in_metres.ron")
+            && e.to_string().contains("lengths are mm"),
+        "{e}"
+    );
+    let e = bad("scenario_fiber_in_metres.ron");
+    assert!(
+        invalid(
+            &e,
+            |g| matches!(g, GeometryError::Fiber(FiberError::InvalidSpec { field, .. }) if field == "fibers.diameter_mm")
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("lengths are mm"), "{e}");
     let e = Scenario::from_file(&data("bad/no_such_scenario.ron")).unwrap_err();
     assert!(matches!(e, ScenarioError::Read { .. }));
 }

@@ -152,3 +152,21 @@ fn pullout_command_rejects_bad_fiber_file() {
         "{e}"
     );
 }
+
+#[test]
+fn pullout_command_rejects_too_many_steps() {
+    let args = ldpmf_driver::commands::pullout::Args {
+        fiber: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/fibers/sf.ron"),
+        ls: 25.0,
+        ll: 25.0,
+        angle: 0.0,
+        wmax: 3.0,
+        steps: ldpmf_driver::verify::pullout::MAX_PULLOUT_STEPS + 1,
+        sigma_t: None,
+        out: std::env::temp_dir().join("ldpmf_pullout_too_many_steps"),
+    };
+    let e = ldpmf_driver::commands::pullout::run(args)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("steps") && e.contains("10000001"), "{e}");
+}

@@ -79,3 +79,27 @@ fn run_ensemble_two_seeds_tiny_beam() {
     assert!(md.contains("fib Model Code 2010"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Seeds past u64::MAX are refused before any run (they used to wrap in release builds).
+#[test]
+fn ensemble_seed_range_past_u64_max_is_refused() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ldpmf"))
+        .arg("ensemble")
+        .arg(data("scenarios/en14651_plain.ron"))
+        .args(["--seeds", "3", "--seed", &(u64::MAX - 1).to_string()])
+        .args([
+            "--out",
+            std::env::temp_dir()
+                .join("ldpmf_ensemble_seed_range")
+                .to_str()
+                .unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("--seed") && stderr.contains("--seeds"),
+        "{stderr}"
+    );
+}

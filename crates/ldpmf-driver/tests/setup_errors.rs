@@ -111,6 +111,14 @@ fn beam_geometry_errors_name_the_field_and_the_limit() {
     let e = beam_mesostructure_spec(&s, &hybrid(12.0, 240.0)).unwrap_err();
     assert_eq!(field_of(&e), "beam.end_zones.fe_length_mm");
     assert!(e.to_string().contains("at least"), "{e}");
+    // FE elements of 0.01 mm (a slip of units): refused before the mesh is built.
+    let t = BeamTest::from_ron_file(&data("bad/setup_beam_element_size_in_metres.ron")).unwrap();
+    let e = beam_mesostructure_spec(&s, &t).unwrap_err();
+    assert_eq!(field_of(&e), "beam.end_zones.element_size_mm");
+    assert!(
+        e.to_string().contains("finite elements") && e.to_string().contains("at least"),
+        "{e}"
+    );
     // The wrong specimen.
     let e = beam_mesostructure_spec(&spec("round_panel_setup_test.ron"), &BeamTest::default())
         .unwrap_err();

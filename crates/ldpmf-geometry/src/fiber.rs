@@ -217,13 +217,19 @@ pub(crate) fn positive(field: &str, value: f64, fix: &str) -> Result<(), FiberEr
     }
 }
 
+/// N_f before rounding, 4 V_f V / (pi d_f^2 L_f), as a real number (no saturation: a size
+/// check compares it with a limit before [`fiber_count`] turns it into a count).
+pub fn fiber_count_real(v_f: f64, volume: f64, d_f: f64, l_f: f64) -> f64 {
+    4.0 * v_f * volume / (std::f64::consts::PI * d_f * d_f * l_f)
+}
+
 /// Number of fibers N_f = ceil(4 V_f V / (pi d_f^2 L_f)) (formulation.md §4.1): the smallest
 /// count whose steel volume N_f pi d_f^2 L_f / 4 reaches V_f V.
 ///
 /// `v_f` dimensionless, `volume` mm^3, `d_f` and `l_f` mm. Returns 0 for V_f = 0 or for
 /// non-positive / non-finite arguments (validate the spec first: [`FiberSpec::validate`]).
 pub fn fiber_count(v_f: f64, volume: f64, d_f: f64, l_f: f64) -> usize {
-    let n = 4.0 * v_f * volume / (std::f64::consts::PI * d_f * d_f * l_f);
+    let n = fiber_count_real(v_f, volume, d_f, l_f);
     if n.is_finite() && n > 0.0 {
         n.ceil() as usize
     } else {

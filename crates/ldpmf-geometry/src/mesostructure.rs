@@ -36,7 +36,7 @@ use crate::delaunay::{
     DEFAULT_SLIVER_RATIO, DelaunayError, ExactDelaunay, Tetrahedralizer, specimen_lattice,
 };
 use crate::fiber::{Fiber, FiberError, FiberSpec, generate_fibers};
-use crate::mix::{MixDesign, MixError, draw_diameters, particle_volume};
+use crate::mix::{MixDesign, MixError, draw_diameters, mean_particle_volume, particle_volume};
 use crate::packing::{PackingError, PackingOptions, pack};
 use crate::specimen::{Aabb, Specimen, SpecimenError, SpecimenShape, SurfaceKind};
 use crate::surface::surface_nodes;
@@ -106,6 +106,28 @@ pub enum GeometryError {
         lattice_volume: f64,
         /// Relative difference.
         relative: f64,
+    },
+    /// The meso-structure asked for is far larger than any machine can hold (most often
+    /// lengths written in m instead of mm); see [`MAX_NODES`].
+    #[error(
+        "`{field}` = {value} gives about {estimate:.2e} {what}, more than the limit {limit:.0e} \
+         ({specimen}): {fix}"
+    )]
+    TooLarge {
+        /// Field path of the length that sets the count, e.g. `mix.grading.min_diameter_mm`.
+        field: String,
+        /// The value given, mm.
+        value: f64,
+        /// What is counted ("particles", "surface nodes").
+        what: String,
+        /// The estimated count.
+        estimate: f64,
+        /// The limit ([`MAX_NODES`]).
+        limit: f64,
+        /// The specimen (or particle region) it is counted in.
+        specimen: String,
+        /// What to write instead.
+        fix: String,
     },
     /// The thread pool of [`Mesostructure::generate_in_pool`] could not be built.
     #[error("cannot start a pool of {threads} threads: {message}")]
@@ -210,6 +232,18 @@ impl GenerationOptions {
     }
 }
 
+/// The most particles, and separately the most surface nodes, that
+/// [`MesostructureSpec::validate`] lets through. A meso-structure has about 75 facets per node,
+/// so 1e7 nodes are about 7.5e8 facets, more than a thousand times the 600 mm round panel
+/// (433 260 facets) and far beyond 24 GiB. The limit is there to turn a slip of units (d0 in
+/// m: 0.01 instead of 10 mm multiplies the count by 1e9) into an error before generation
+/// exhausts the memory, not to bound real studies.
+pub const MAX_NODES: f64 = 1e7;
+
+/// The most fibers [`MesostructureSpec::validate`] lets through (a fine micro-fiber mix such
+/// as PVA, d_f = 0.04 mm, L_f = 8 mm, V_f = 2 % in an EN 14651 beam, has about 2.5e7).
+pub const MAX_FIBERS: f64 = 1e8;
+
 /// What [`Mesostructure::generate`] is asked for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -250,7 +284,73 @@ impl MesostructureSpec {
             None => self.specimen.clone(),
         };
         region.validate()?;
+        self.check_size(&region)?;
         Ok(region)
+    }
+
+    /// Estimates of the particle, surface-node and fiber counts in `region` against
+    /// [`MAX_NODES`] and [`MAX_FIBERS`], before anything is allocated.
+    fn check_size(&self, region: &SpecimenShape) -> Result<(), GeometryError> {
+        let name = region.name();
+        let d0 = self.mix.grading.d0();
+        let too_large = |field: &str, value: f64, what: &str, estimate: f64, fix: String| {
+            GeometryError::TooLarge {
+                field: field.into(),
+                value,
+                what: what.into(),
+                estimate,
+                limit: MAX_NODES,
+                specimen: name.clone(),
+                fix,
+            }
+        };
+        let units = "lengths are mm (d0 = 10.0 for 10 mm, not 0.01); for a finer grading model \
+                     a smaller specimen or a particle_region";
+        let target = self.mix.simulated_volume_fraction() * region.volume();
+        let particles = target / mean_particle_volume(&self.mix.grading);
+        if !(particles.is_finite() && particles <= MAX_NODES) {
+            return Err(too_large(
+                "mix.grading.min_diameter_mm",
+                d0,
+                "particles",
+                particles,
+                units.into(),
+            ));
+        }
+        let spacing = self.surface_spacing();
+        let e = region.bounds().extent();
+        let surface = 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x) / (spacing * spacing);
+        if !(surface.is_finite() && surface <= MAX_NODES) {
+            return Err(too_large(
+                "mix.grading.min_diameter_mm",
+                d0,
+                "surface nodes",
+                surface,
+                format!(
+                    "the surface spacing is generation.surface_spacing_factor ({}) x d0; {units}",
+                    self.options.surface_spacing_factor
+                ),
+            ));
+        }
+        if let Some(f) = &self.fibers
+            && !matches!(f.distribution, crate::fiber::DistributionSpec::List { .. })
+        {
+            let volume = region.volume();
+            let n = crate::fiber::fiber_count_real(f.volume_fraction, volume, f.diameter, f.length);
+            if !(n.is_finite() && n <= MAX_FIBERS) {
+                return Err(GeometryError::Fiber(FiberError::InvalidSpec {
+                    field: "fibers.diameter_mm".into(),
+                    value: format!("{}", f.diameter),
+                    fix: format!(
+                        "with length_mm = {} and volume_fraction = {} this gives about {n:.2e} \
+                         fibers in the {volume:.4e} mm^3 of {name}, more than the limit \
+                         {MAX_FIBERS:.0e}; lengths are mm (a 0.55 mm fiber is 0.55, not 0.00055)",
+                        f.length, f.volume_fraction
+                    ),
+                }));
+            }
+        }
+        Ok(())
     }
 
     /// Surface node spacing, mm.

@@ -619,6 +619,18 @@ pub fn draw_diameters(grading: &Grading, target_volume_mm3: f64, rng: &mut impl 
     out
 }
 
+/// Mean volume of one drawn particle, mm^3: E[pi d^3 / 6] over the number distribution that
+/// [`draw_diameters`] samples, by the midpoint rule on its inverse CDF (4096 points; within a
+/// few per cent, enough to estimate a particle count V_a0 / E[v] before drawing).
+pub fn mean_particle_volume(grading: &Grading) -> f64 {
+    const POINTS: usize = 4096;
+    let sampler = grading.sampler();
+    let sum: f64 = (0..POINTS)
+        .map(|k| particle_volume(sampler.diameter((k as f64 + 0.5) / POINTS as f64)))
+        .sum();
+    sum / POINTS as f64
+}
+
 /// Volume of a sphere of diameter `d` (mm), pi d^3 / 6, mm^3.
 #[inline]
 pub fn particle_volume(d: f64) -> f64 {

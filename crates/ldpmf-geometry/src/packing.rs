@@ -260,8 +260,10 @@ pub fn pack(
     let margin = Vector3::repeat(d_max + gap + clearance);
     let lo = bounds.min - margin;
     let hi = bounds.max + margin;
-    let mut particle_grid = Grid::new(lo, hi, d_max + gap);
-    let mut surface_grid = Grid::new(lo, hi, 0.5 * d_max + clearance);
+    // Cells at least d0-sized (d_max >= d0 whenever a particle was drawn; with none and no
+    // gap or clearance the cells would otherwise shrink to nothing).
+    let mut particle_grid = Grid::new(lo, hi, (d_max + gap).max(d0));
+    let mut surface_grid = Grid::new(lo, hi, (0.5 * d_max + clearance).max(0.5 * d0));
     for (k, p) in surface_nodes.iter().enumerate() {
         surface_grid.insert(p, k as u32);
     }

@@ -1,5 +1,6 @@
 //! Bad input gives typed errors naming the field: volume fraction too high, d0 > da, fiber
-//! longer than the specimen allows, degenerate specimen dimensions, unreadable fiber list.
+//! longer than the specimen allows, degenerate specimen dimensions, unreadable fiber list, a
+//! meso-structure too large to hold (lengths in m instead of mm).
 
 use ldpmf_geometry::fiber::{DistributionSpec, FiberError, FiberSpec};
 use ldpmf_geometry::mesostructure::*;
@@ -151,4 +152,88 @@ fn bad_options() {
         Mesostructure::generate(&s),
         Err(GeometryError::Packing(PackingError::Invalid { .. }))
     ));
+}
+
+/// Lengths in m instead of mm: d0 = 0.01 gives about 5e11 particles (the paper's mix in a
+/// 150 mm cube has about 1e3). `validate` refuses before anything is drawn; without the check
+/// `generate` would try to allocate them.
+#[test]
+fn grading_in_metres_is_too_large() {
+    let mut s = spec();
+    s.mix.grading = Grading::Fuller {
+        min_diameter_mm: 0.010,
+        max_diameter_mm: 0.022,
+        exponent: 0.5,
+    };
+    let e = s.validate().unwrap_err();
+    match &e {
+        GeometryError::TooLarge {
+            field,
+            value,
+            what,
+            estimate,
+            limit,
+            ..
+        } => {
+            assert_eq!(field, "mix.grading.min_diameter_mm");
+            assert_eq!(*value, 0.010);
+            assert_eq!(what, "particles");
+            assert!(*estimate > 1e11 && *estimate > *limit, "{e}");
+        }
+        other => panic!("expected TooLarge, got {other}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("lengths are mm") && msg.contains("0.01"),
+        "{msg}"
+    );
+    // The paper's grading in the same cube passes the check.
+    spec().validate().unwrap();
+}
+
+/// The surface count is checked on its own: a 100 m x 100 m plate 30 mm thick with a grading of
+/// almost one size (21.99–22 mm) has few particles (about 1e4) but 2e10 mm^2 of skin, about
+/// 4e7 surface nodes at a 22 mm spacing.
+#[test]
+fn surface_too_large() {
+    let mut s = spec();
+    s.specimen = SpecimenShape::Prism(Prism::new(1e5, 1e5, 30.0));
+    s.mix.grading = Grading::Fuller {
+        min_diameter_mm: 21.99,
+        max_diameter_mm: 22.0,
+        exponent: 0.5,
+    };
+    let e = s.validate().unwrap_err();
+    match &e {
+        GeometryError::TooLarge {
+            field,
+            what,
+            estimate,
+            ..
+        } => {
+            assert_eq!(field, "mix.grading.min_diameter_mm");
+            assert_eq!(what, "surface nodes");
+            assert!((3e7..5e7).contains(estimate), "{e}");
+        }
+        other => panic!("expected TooLarge, got {other}"),
+    }
+    assert!(e.to_string().contains("surface_spacing_factor"), "{e}");
+}
+
+/// Fibers in m: d_f = 0.00055, L_f = 0.035 in a 150 mm cube give about 1.8e12 fibers.
+#[test]
+fn fibers_in_metres_are_too_many() {
+    let mut s = spec();
+    s.fibers = Some(FiberSpec::isotropic(0.035, 0.00055, 0.0045));
+    let e = s.validate().unwrap_err();
+    match &e {
+        GeometryError::Fiber(FiberError::InvalidSpec { field, fix, .. }) => {
+            assert_eq!(field, "fibers.diameter_mm");
+            assert!(fix.contains("lengths are mm") && fix.contains("e12"), "{e}");
+        }
+        other => panic!("expected the fiber count refused, got {other}"),
+    }
+    // The same fibers in mm pass.
+    s.fibers = Some(FiberSpec::isotropic(35.0, 0.55, 0.0045));
+    s.validate().unwrap();
 }

@@ -1,7 +1,7 @@
 //! Mix design and particle sizes (formulation.md §1.1, §1.2).
 
 use ldpmf_geometry::mix::{
-    Grading, MixDesign, MixError, SievePoint, draw_diameters, particle_volume,
+    Grading, MixDesign, MixError, SievePoint, draw_diameters, mean_particle_volume, particle_volume,
 };
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -230,5 +230,33 @@ proptest! {
         let d = g.sampler().diameter(u);
         prop_assert!((4.0..=22.0 * (1.0 + 1e-12)).contains(&d));
         prop_assert!((g.number_cdf(d) - u).abs() < 1e-9);
+    }
+}
+
+/// The estimate behind the size check of `MesostructureSpec::validate`: the mean volume of a
+/// drawn particle, from the inverse CDF, against the mean over a large draw (Fuller and sieve).
+#[test]
+fn mean_particle_volume_matches_the_drawn_mean() {
+    for (g, target) in [
+        (Grading::paper(), 5e7),
+        (
+            Grading::Fuller {
+                min_diameter_mm: 2.0,
+                max_diameter_mm: 16.0,
+                exponent: 0.5,
+            },
+            2e6,
+        ),
+        (sieve(), 3e6),
+    ] {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let d = draw_diameters(&g, target, &mut rng);
+        let drawn = d.iter().map(|&x| particle_volume(x)).sum::<f64>() / d.len() as f64;
+        let estimate = mean_particle_volume(&g);
+        assert!(
+            (estimate / drawn - 1.0).abs() < 0.03,
+            "{g:?}: estimate {estimate} mm^3, drawn mean {drawn} mm^3 over {} particles",
+            d.len()
+        );
     }
 }

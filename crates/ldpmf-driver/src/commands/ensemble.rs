@@ -65,8 +65,17 @@ pub fn run(args: Args) -> crate::CliResult {
         Some(s) => s,
         None => crate::scenario::Scenario::from_file(&args.scenario)?.seed,
     };
-    let mut reports = Vec::with_capacity(args.seeds);
-    for k in 0..args.seeds as u64 {
+    let last_offset = u64::try_from(args.seeds - 1).unwrap_or(u64::MAX);
+    if first.checked_add(last_offset).is_none() {
+        return Err(format!(
+            "seeds {first} + {} exceed the largest seed {}: give a smaller --seed or fewer --seeds",
+            args.seeds - 1,
+            u64::MAX
+        )
+        .into());
+    }
+    let mut reports = Vec::new();
+    for k in 0..=last_offset {
         let seed = first + k;
         eprintln!("seed {seed} ({} of {})", k + 1, args.seeds);
         let settings = RunSettings {

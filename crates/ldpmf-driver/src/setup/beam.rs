@@ -306,6 +306,27 @@ impl BeamTest {
                     ),
                 ));
             }
+            // Six tetrahedra per cell of the two blocks; checked before any allocation.
+            let cells_of = |len: f64| cells(len, h) as f64;
+            let elements = 6.0
+                * 2.0
+                * cells_of(ez.fe_length_mm)
+                * cells_of(prism.width_mm)
+                * cells_of(prism.height_mm);
+            if elements > MAX_FE_ELEMENTS {
+                let h_min = (12.0 * ez.fe_length_mm * prism.width_mm * prism.height_mm
+                    / MAX_FE_ELEMENTS)
+                    .cbrt();
+                return Err(field(
+                    "beam.end_zones.element_size_mm",
+                    h,
+                    format!(
+                        "gives about {elements:.2e} finite elements in the two end zones, more \
+                         than the limit {MAX_FE_ELEMENTS:.0e}; lengths are mm: give at least \
+                         {h_min:.3} mm (about d0 is enough: the end zones are elastic)"
+                    ),
+                ));
+            }
             let xa = x0 + ez.fe_length_mm;
             let xb = x1 - ez.fe_length_mm;
             // The LDPM block must hold the notch and the loading strip with one largest
@@ -523,6 +544,11 @@ fn merge_blocks(blocks: &[FeMesh], material: ElasticMaterial) -> Result<FeMesh, 
     }
     Ok(FeMesh::new(nodes, elements, vec![material])?)
 }
+
+/// The most linear tetrahedra the two FE end zones may have (`BeamTest::layout` refuses more):
+/// the paper's beam with 10 mm elements has about 5e4; the limit turns a slip of units in
+/// `element_size_mm` into an error before the mesh is allocated.
+pub const MAX_FE_ELEMENTS: f64 = 5e6;
 
 /// Cells of size at most `h` over `len` (at least one).
 fn cells(len: f64, h: f64) -> usize {

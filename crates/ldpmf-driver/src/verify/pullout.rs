@@ -112,6 +112,9 @@ pub fn test_geometry(ls: f64, ll: f64, angle_deg: f64) -> Result<CrossingGeometr
     )?)
 }
 
+/// The most steps [`monotone_pullout`] accepts (its curve is kept in memory).
+pub const MAX_PULLOUT_STEPS: usize = 10_000_000;
+
 /// Monotonic two-way pullout: opening w n from 0 to `w_max` (mm) in `steps` equal steps,
 /// the crossing state carried from step to step. The first sample is w = 0.
 pub fn monotone_pullout(
@@ -132,6 +135,13 @@ pub fn monotone_pullout(
             option: "steps",
             value: 0.0,
             fix: "at least one step",
+        });
+    }
+    if steps > MAX_PULLOUT_STEPS {
+        return Err(PulloutError::BadOption {
+            option: "steps",
+            value: steps as f64,
+            fix: "at most 10 000 000 steps (the curve is kept in memory)",
         });
     }
     let mut out = Vec::with_capacity(steps + 1);

@@ -352,8 +352,12 @@ pub struct Clustered {
     orientation: Orientation,
 }
 
+/// The most random cluster centres [`Clustered::new`] accepts.
+pub const MAX_CLUSTERS: usize = 10_000_000;
+
 impl Clustered {
-    /// Validate and build (count >= 1 or a non-empty finite list; spread finite and > 0).
+    /// Validate and build (1 <= count <= [`MAX_CLUSTERS`] or a non-empty finite list; spread
+    /// finite and > 0).
     pub fn new(
         centres: ClusterCentres,
         spread: f64,
@@ -366,6 +370,16 @@ impl Clustered {
                     field: format!("{field}.centres.count"),
                     value: "0".into(),
                     fix: "at least one cluster".into(),
+                });
+            }
+            ClusterCentres::Random { count } if *count > MAX_CLUSTERS => {
+                return Err(FiberError::InvalidSpec {
+                    field: format!("{field}.centres.count"),
+                    value: format!("{count}"),
+                    fix: format!(
+                        "at most {MAX_CLUSTERS} clusters (each is a point drawn and kept in \
+                         memory; more clusters than fibers is the uniform distribution)"
+                    ),
                 });
             }
             ClusterCentres::Given(list)

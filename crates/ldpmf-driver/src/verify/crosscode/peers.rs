@@ -144,6 +144,10 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
     if p.is_empty() || x < p[0].0 || x > p[p.len() - 1].0 {
         return None;
     }
+    if p.len() == 1 {
+        // x is the curve's only abscissa (the range check above).
+        return Some(p[0].1);
+    }
     let k = p.partition_point(|q| q.0 <= x).min(p.len() - 1).max(1);
     let (a, b) = (p[k - 1], p[k]);
     Some(if b.0 == a.0 {
@@ -160,4 +164,23 @@ pub fn fft_peak(peer: &PeerCurve, column: usize, f_lo: f64, f_hi: f64) -> Option
         .filter(|(f, _)| *f >= f_lo && *f <= f_hi)
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|p| p.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::interpolate;
+
+    #[test]
+    fn interpolate_inside_outside_and_single_point() {
+        let curve = [(2.0, 20.0), (0.0, 0.0), (1.0, 10.0)];
+        assert_eq!(interpolate(&curve, 0.5), Some(5.0));
+        assert_eq!(interpolate(&curve, 2.0), Some(20.0));
+        assert_eq!(interpolate(&curve, 0.0), Some(0.0));
+        assert_eq!(interpolate(&curve, -0.1), None);
+        assert_eq!(interpolate(&curve, 2.1), None);
+        assert_eq!(interpolate(&[], 0.0), None);
+        // A peer file with one finite row: its value at its abscissa, nothing elsewhere.
+        assert_eq!(interpolate(&[(1.0, 7.0)], 1.0), Some(7.0));
+        assert_eq!(interpolate(&[(1.0, 7.0)], 1.5), None);
+    }
 }
