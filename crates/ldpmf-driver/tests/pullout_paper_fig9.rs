@@ -132,18 +132,25 @@ fn pullout_command_writes_csv_and_plots() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-#[test]
-fn pullout_command_rejects_bad_fiber_file() {
-    let args = ldpmf_driver::commands::pullout::Args {
-        fiber: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/bad/fiber_negative_tau.ron"),
+/// `ldpmf pullout` on the fiber file `data/<fiber>` (25 + 25 mm, orthogonal, to 3 mm).
+fn pullout_args(fiber: &str, steps: usize, out: &str) -> ldpmf_driver::commands::pullout::Args {
+    ldpmf_driver::commands::pullout::Args {
+        fiber: Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../data")
+            .join(fiber),
         ls: 25.0,
         ll: 25.0,
         angle: 0.0,
         wmax: 3.0,
-        steps: 10,
+        steps,
         sigma_t: None,
-        out: std::env::temp_dir().join("ldpmf_pullout_bad"),
-    };
+        out: std::env::temp_dir().join(out),
+    }
+}
+
+#[test]
+fn pullout_command_rejects_bad_fiber_file() {
+    let args = pullout_args("bad/fiber_negative_tau.ron", 10, "ldpmf_pullout_bad");
     let e = ldpmf_driver::commands::pullout::run(args)
         .unwrap_err()
         .to_string();
@@ -155,16 +162,8 @@ fn pullout_command_rejects_bad_fiber_file() {
 
 #[test]
 fn pullout_command_rejects_too_many_steps() {
-    let args = ldpmf_driver::commands::pullout::Args {
-        fiber: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/fibers/sf.ron"),
-        ls: 25.0,
-        ll: 25.0,
-        angle: 0.0,
-        wmax: 3.0,
-        steps: ldpmf_driver::verify::pullout::MAX_PULLOUT_STEPS + 1,
-        sigma_t: None,
-        out: std::env::temp_dir().join("ldpmf_pullout_too_many_steps"),
-    };
+    let steps = ldpmf_driver::verify::pullout::MAX_PULLOUT_STEPS + 1;
+    let args = pullout_args("fibers/sf.ron", steps, "ldpmf_pullout_too_many_steps");
     let e = ldpmf_driver::commands::pullout::run(args)
         .unwrap_err()
         .to_string();
