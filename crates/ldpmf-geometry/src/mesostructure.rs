@@ -233,8 +233,8 @@ impl GenerationOptions {
 }
 
 /// The most particles, and separately the most surface nodes, that
-/// [`MesostructureSpec::validate`] lets through. A meso-structure has about 75 facets per node,
-/// so 1e7 nodes are about 7.5e8 facets, more than a thousand times the 600 mm round panel
+/// [`MesostructureSpec::validate`] lets through. A meso-structure has about 40–50 facets per
+/// node, so 1e7 nodes are about 5e8 facets, more than a thousand times the 600 mm round panel
 /// (433 260 facets) and far beyond 24 GiB. The limit is there to turn a slip of units (d0 in
 /// m: 0.01 instead of 10 mm multiplies the count by 1e9) into an error before generation
 /// exhausts the memory, not to bound real studies.
